@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.22)
+project(sph VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Reproducible floating point: a fixed instruction set (not -march=native) and no
+# contraction of a*b+c into FMA, so golden records hold on every machine of this kind.
+set(SPH_ARCH "x86-64-v3" CACHE STRING "Target instruction set passed to -march (empty: compiler default)")
+set(SPH_FP_FLAGS -ffp-contract=off)
+if(SPH_ARCH)
+  list(APPEND SPH_FP_FLAGS -march=${SPH_ARCH})
+endif()
+option(SPH_BUILD_TESTS "Build the tests" ON)
+option(SPH_BUILD_BENCH "Build the benchmarks" ON)
+option(SPH_BUILD_APPS "Build the command-line apps" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.9 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(tinyobjloader REQUIRED)
+
+# Flags every target of this project compiles with (also recorded by `sph --version`).
+add_library(sph_build_flags INTERFACE)
+target_compile_options(sph_build_flags INTERFACE ${SPH_FP_FLAGS} -Wall -Wextra)
+string(REPLACE ";" " " SPH_FLAGS_STRING "${SPH_FP_FLAGS}")
+
+add_subdirectory(common)
+add_subdirectory(fluids)
+
+if(SPH_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+  add_subdirectory(apps)
+endif()
+if(SPH_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(SPH_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+include(cmake/install.cmake)

@@ -1,0 +1,25 @@
+# sph_runner: builds a system from a scene (the one place that knows every module), runs it
+# and writes its outputs. The `sph` command is a thin front end over it.
+file(GLOB SPH_RUNNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runner/*.cpp)
+file(GLOB SPH_RUNNER_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runner/*.h)
+add_library(sph_runner ${SPH_RUNNER_SOURCES})
+add_library(sph::runner ALIAS sph_runner)
+target_include_directories(sph_runner PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>
+  $<INSTALL_INTERFACE:include/sph>)
+target_link_libraries(sph_runner PUBLIC sph_fluids PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+set_target_properties(sph_runner PROPERTIES PUBLIC_HEADER "${SPH_RUNNER_HEADERS}")
+
+# Version information recorded by `sph --version` and summary.json.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE SPH_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SPH_GIT_COMMIT)
+  set(SPH_GIT_COMMIT "unknown")
+endif()
+target_compile_definitions(sph_runner PRIVATE
+  SPH_VERSION="${PROJECT_VERSION}" SPH_GIT_COMMIT="${SPH_GIT_COMMIT}"
+  SPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  SPH_FLAGS="${SPH_FLAGS_STRING} ${CMAKE_CXX_FLAGS_RELEASE}" SPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
+add_executable(sph sph/main.cpp)
+target_link_libraries(sph PRIVATE sph_runner CLI11::CLI11 sph_build_flags)

@@ -1,0 +1,139 @@
+#include "runner/build.h"
+
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "common/fill.h"
+#include "common/particle_file.h"
+
+namespace sph {
+
+MaterialRegistry default_material_registry() {
+  MaterialRegistry registry;
+  register_fluid_kind(registry);
+  return registry;
+}
+
+std::uint64_t default_max_particles() {
+  // About 1 KiB per particle covers the particle arrays, neighbour lists and outputs.
+  constexpr std::uint64_t bytes_per_particle = 1024;
+  std::uint64_t available_kib = 0;
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  std::uint64_t value;
+  std::string unit;
+  while (meminfo >> key >> value >> unit)
+    if (key == "MemAvailable:") available_kib = value;
+  const std::uint64_t index_limit = static_cast<std::uint64_t>(std::numeric_limits<Index>::max());
+  if (available_kib == 0) return 10'000'000;
+  return std::min(index_limit, available_kib * 1024 / bytes_per_particle);
+}
+
+namespace {
+
+std::string where(const Scene& scene, const std::string& path) {
+  return scene.source_path.empty() ? path : scene.source_path + ": " + path;
+}
+
+MaterialInfo material_info(const MaterialDesc& m) {
+  if (m.kind == "fluid") return fluid_material_info(m.name, m.params);
+  throw InputError("", "materials." + m.name + ".kind: no builder for kind '" + m.kind + "'");
+}
+
+}  // namespace
+
+std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& options) {
+  const std::uint64_t budget = options.max_particles ? options.max_particles : default_max_particles();
+  SystemSetup setup;
+  setup.scene = scene;
+  for (const auto& m : scene.materials) setup.materials.push_back(material_info(m));
+
+  // Check the budget before allocating anything.
+  std::uint64_t planned = 0;
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b)
+    if (scene.bodies[b].shape) planned += lattice_upper_bound(*scene.bodies[b].shape, scene.bodies[b].spacing);
+  if (planned > budget) {
+    std::ostringstream msg;
+    msg << "bodies: the scene would create up to " << planned << " particles, more than the limit of " << budget
+        << " (--max-particles); check the spacings";
+    throw InputError(scene.source_path, msg.str());
+  }
+
+  ParticleSet& p = setup.particles;
+  std::vector<Real> spacing_of;  // per particle: the spacing its mass is calibrated for
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
+    const BodyDesc& body = scene.bodies[b];
+    const std::string path = "bodies." + std::to_string(b);
+    const int body_material = scene.material_index(body.material);
+    if (body.shape) {
+      const auto points = fill_lattice(*body.shape, body.spacing, body.jitter, scene.solver.seed + b);
+      p.reserve(p.size() + points.size());
+      for (const auto& x : points) {
+        p.add(x, body.velocity, 0, body_material);
+        spacing_of.push_back(body.spacing);
+      }
+    } else {
+      const io::ParticleFileData data = io::read_particle_file(body.particle_file);
+      if (p.size() + data.positions.size() > budget)
+        throw InputError(body.particle_file, "holds " + std::to_string(data.positions.size()) +
+                                                 " particles, more than the limit of " + std::to_string(budget));
+      for (const auto& [name, values] : data.attributes)
+        if (!p.attributes.count(name)) p.attributes[name].assign(p.size(), 0.0);
+      const std::size_t first = p.size();
+      for (std::size_t k = 0; k < data.positions.size(); ++k) {
+        int mat = body_material;
+        if (!data.material.empty()) {
+          mat = scene.material_index(data.material[k]);
+          if (mat < 0)
+            throw InputError(body.particle_file, "particle " + std::to_string(k) + ": unknown material '" +
+                                                     data.material[k] + "'");
+        }
+        const Vec3& x = data.positions[k];
+        Aabb domain{scene.domain.min, scene.domain.max};
+        if (!domain.contains(x))
+          throw InputError(body.particle_file, "particle " + std::to_string(k) + " lies outside the domain (" +
+                                                   where(scene, "domain") + ")");
+        p.add(x, body.velocity, 0, mat);
+        spacing_of.push_back(body.spacing);
+      }
+      for (const auto& [name, values] : data.attributes)
+        for (std::size_t k = 0; k < values.size(); ++k) p.attributes[name][first + k] = values[k];
+    }
+  }
+
+  // Regions reassign materials, in scene order; later regions win.
+  for (const auto& region : scene.regions) {
+    const int mat = scene.material_index(region.material);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (region.shape.contains(p.position[i])) p.material[i] = mat;
+  }
+  for (const auto& f : scene.fixed)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (f.shape.contains(p.position[i])) p.flags[i] |= kFixed;
+  setup.handle_of.assign(p.size(), -1);
+  for (std::size_t h = 0; h < scene.handles.size(); ++h) {
+    std::size_t members = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (scene.handles[h].shape.contains(p.position[i]) && setup.handle_of[i] < 0) {
+        setup.handle_of[i] = static_cast<std::int32_t>(h);
+        p.flags[i] |= kKinematic;
+        ++members;
+      }
+    if (members == 0)
+      throw InputError(scene.source_path, "handles." + std::to_string(h) + ".shape: holds no particle");
+  }
+
+  // Masses last, so a region's material sets the density its particles are calibrated for.
+  const Real scale = scene.units.sim_scale, h = scene.solver.smoothing_radius;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.mass[i] = lattice_mass(setup.materials[p.material[i]].rest_density, spacing_of[i] * scale, h);
+  for (const auto& e : scene.emitters)
+    setup.emitter_mass.push_back(
+        lattice_mass(setup.materials[scene.material_index(e.material)].rest_density, e.spacing * scale, h));
+
+  return std::make_unique<System>(std::move(setup));
+}
+
+}  // namespace sph

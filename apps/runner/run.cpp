@@ -1,0 +1,335 @@
+#include "runner/run.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "common/frame_io.h"
+#include "common/run_diff.h"
+#include "common/scene_parse.h"
+#include "fluids/statistics.h"
+#include "runner/progress.h"
+#include "runner/version.h"
+
+namespace fs = std::filesystem;
+
+namespace sph {
+
+namespace {
+
+void write_text_atomically(const fs::path& path, const std::string& text) {
+  io::write_file_atomically(path.string(), text);
+}
+
+// FNV-1a over the bytes of the final state (ids, positions, velocities): a fingerprint for
+// golden records.
+std::uint64_t state_hash(const ParticleSet& p) {
+  std::uint64_t hsh = 1469598103934665603ull;
+  auto mix = [&](const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < n; ++k) hsh = (hsh ^ b[k]) * 1099511628211ull;
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    mix(&p.id[i], sizeof(ParticleId));
+    mix(p.position[i].data(), 3 * sizeof(Real));
+    mix(p.velocity_eval[i].data(), 3 * sizeof(Real));
+  }
+  return hsh;
+}
+
+io::Frame make_frame(const System& s) {
+  const ParticleSet& p = s.particles();
+  const std::size_t n = p.size();
+  const Real to_scene = 1 / s.sim_scale();
+  io::Frame f;
+  f.time = s.time();
+  f.points.resize(3 * n);
+  auto vec_array = [&](const std::string& name, const std::vector<Vec3>& v, Real factor) {
+    io::FrameArray a{name, 3, false, std::vector<double>(3 * n), {}};
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) a.reals[3 * i + k] = v[i][k] * factor;
+    f.arrays.push_back(std::move(a));
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) f.points[3 * i + k] = p.position[i][k];
+  // Lengths in scene units (DESIGN.md): velocity in scene units per second.
+  vec_array("velocity", p.velocity_eval, to_scene);
+  f.arrays.push_back({"density", 1, false, p.density, {}});
+  f.arrays.push_back({"pressure", 1, false, p.pressure, {}});
+  f.arrays.push_back({"mass", 1, false, p.mass, {}});
+  io::FrameArray mat{"material", 1, true, {}, std::vector<std::int64_t>(p.material.begin(), p.material.end())};
+  f.arrays.push_back(std::move(mat));
+  // Neighbours within h (wall images not counted): tells full kernel support from a surface.
+  io::FrameArray nbrs{"neighbours", 1, true, {}, std::vector<std::int64_t>(n, 0)};
+  if (s.neighbours().offset.size() == n + 1)
+    for (std::size_t i = 0; i < n; ++i) nbrs.ints[i] = s.neighbours().count(static_cast<Index>(i));
+  f.arrays.push_back(std::move(nbrs));
+  io::FrameArray ids{"id", 1, true, {}, std::vector<std::int64_t>(p.id.begin(), p.id.end())};
+  f.arrays.push_back(std::move(ids));
+  for (const auto& [name, values] : p.attributes) f.arrays.push_back({name, 1, false, values, {}});
+  std::vector<ExtensionArray> extra;
+  for (const auto& e : s.extensions()) e->add_frame_arrays(s, extra);
+  for (auto& a : extra) f.arrays.push_back({a.name, a.components, false, std::move(a.values), {}});
+  return f;
+}
+
+bool state_is_finite(const ParticleSet& p, std::string& what) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.position[i].allFinite() || !p.velocity_eval[i].allFinite() || !std::isfinite(p.density[i])) {
+      what = "particle id " + std::to_string(p.id[i]) + " (material " + std::to_string(p.material[i]) +
+             ") has a non-finite position, velocity or density";
+      return false;
+    }
+  return true;
+}
+
+long resolve_steps(const Scene& scene, const RunOptions& o) {
+  if (o.steps) return *o.steps;
+  const Real dt = scene.solver.dt;
+  if (o.duration) return static_cast<long>(std::ceil(*o.duration / dt - 1e-9));
+  if (scene.solver.steps) return *scene.solver.steps;
+  return static_cast<long>(std::ceil(*scene.solver.duration / dt - 1e-9));
+}
+
+// Prepares the output folder: created if absent, used if empty, refused if not unless force.
+void prepare_out_dir(const fs::path& dir, bool force) {
+  if (fs::exists(dir)) {
+    if (!fs::is_directory(dir)) throw InputError(dir.string(), "exists and is not a folder");
+    if (!fs::is_empty(dir)) {
+      if (!force) throw InputError(dir.string(), "output folder is not empty (use --force to clear it)");
+      for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
+    }
+  } else {
+    fs::create_directories(dir);
+  }
+}
+
+}  // namespace
+
+int run_system(System& system, const std::string& out_dir, long steps, int every, const std::string& format,
+               bool progress) {
+  const fs::path dir(out_dir);
+  fs::create_directories(dir / "frames");
+  const Scene& scene = system.scene();
+  write_text_atomically(dir / "scene.json", scene.resolved.dump(2) + "\n");
+
+  // Probes follow the particle nearest their point at the start.
+  std::vector<ParticleId> probe_id;
+  for (const auto& probe : scene.probes) {
+    const ParticleSet& p = system.particles();
+    ParticleId best = -1;
+    Real best_d = std::numeric_limits<Real>::infinity();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Real d = (p.position[i] - probe.point).squaredNorm();
+      if (d < best_d) best_d = d, best = p.id[i];
+    }
+    probe_id.push_back(best);
+  }
+
+  const bool write_vtp = format == "vtp" || format == "both";
+  const bool write_ply = format == "ply" || format == "both";
+  std::vector<std::pair<double, std::string>> pvd_entries;
+  std::ofstream stats(dir / "stats.csv");
+  stats << "step,time,dt,particles,kinetic_energy,elastic_energy,max_speed,broken_pairs,disks,pieces,emitted,drained,"
+           "ms_step";
+  for (const auto& probe : scene.probes) stats << ',' << probe.name << "_x," << probe.name << "_y," << probe.name << "_z";
+  stats << '\n';
+  stats.precision(17);
+
+  std::vector<double> step_ms;
+  step_ms.reserve(steps);
+  double ms_since_row = 0;
+  long steps_since_row = 0;
+  int frame_index = 0;
+  StatisticsMap extension_stats;
+
+  auto write_output = [&]() {
+    const ParticleSet& p = system.particles();
+    extension_stats.clear();
+    for (const auto& e : system.extensions()) e->add_statistics(system, extension_stats);
+    auto stat = [&](const char* key) {
+      const auto it = extension_stats.find(key);
+      return it == extension_stats.end() ? 0.0 : it->second;
+    };
+    stats << system.step_count() << ',' << system.time() << ',' << system.dt() << ',' << p.size() << ','
+          << kinetic_energy(p) << ',' << stat("elastic_energy") << ',' << max_speed(p) << ','
+          << stat("broken_pairs") << ',' << stat("disks") << ',' << stat("pieces") << ',' << system.particles_emitted()
+          << ',' << system.particles_drained() << ',' << (steps_since_row ? ms_since_row / steps_since_row : 0.0);
+    for (ParticleId id : probe_id) {
+      const auto it = std::find(p.id.begin(), p.id.end(), id);
+      if (it == p.id.end()) {
+        stats << ",nan,nan,nan";  // the probed particle was drained
+      } else {
+        const Vec3& x = p.position[it - p.id.begin()];
+        stats << ',' << x.x() << ',' << x.y() << ',' << x.z();
+      }
+    }
+    stats << '\n';
+    stats.flush();
+    ms_since_row = 0;
+    steps_since_row = 0;
+
+    char name[32];
+    const io::Frame frame = make_frame(system);
+    if (write_vtp) {
+      std::snprintf(name, sizeof name, "frame_%06d.vtp", frame_index);
+      io::write_vtp((dir / "frames" / name).string(), frame);
+      pvd_entries.emplace_back(system.time(), std::string("frames/") + name);
+    }
+    if (write_ply) {
+      std::snprintf(name, sizeof name, "frame_%06d.ply", frame_index);
+      io::write_ply((dir / "frames" / name).string(), frame);
+      if (!write_vtp) pvd_entries.emplace_back(system.time(), std::string("frames/") + name);
+    }
+    io::write_pvd((dir / "frames.pvd").string(), pvd_entries);
+    ++frame_index;
+  };
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::string status = "ok", diagnostic;
+  write_output();
+  ProgressBar bar(steps, progress);
+  for (long s = 0; s < steps; ++s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    system.step();
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    step_ms.push_back(ms);
+    ms_since_row += ms;
+    ++steps_since_row;
+    const bool last = s + 1 == steps;
+    if ((s + 1) % every == 0 || last) {
+      if (!state_is_finite(system.particles(), diagnostic)) {
+        status = "unstable";
+        std::cerr << "sph: unstable at step " << system.step_count() << ": " << diagnostic << "\n";
+        break;
+      }
+      write_output();
+    }
+    bar.update(s + 1);
+  }
+  bar.finish();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+  std::vector<double> sorted = step_ms;
+  std::sort(sorted.begin(), sorted.end());
+  const double median_ms = sorted.empty() ? 0 : sorted[sorted.size() / 2];
+  const ParticleSet& p = system.particles();
+  nlohmann::json counts = {{"total", p.size()}};
+  for (std::size_t m = 0; m < system.materials().size(); ++m)
+    counts[system.materials()[m].name] = std::count(p.material.begin(), p.material.end(), static_cast<int>(m));
+  const PhaseTimes& t = system.phase_times();
+  const double per_step = system.step_count() > 0 ? 1000.0 / system.step_count() : 0;
+  char hash_hex[17];
+  std::snprintf(hash_hex, sizeof hash_hex, "%016llx", static_cast<unsigned long long>(state_hash(p)));
+  auto stat = [&](const char* key) {
+    const auto it = extension_stats.find(key);
+    return it == extension_stats.end() ? 0.0 : it->second;
+  };
+  nlohmann::json summary = {
+      {"scene", scene.name},
+      {"version", build_info()},
+      {"particles", counts},
+      {"steps", system.step_count()},
+      {"dt", system.dt()},
+      {"dt_min", system.dt()},
+      {"dt_max", system.dt()},
+      {"sim_time", system.time()},
+      {"wall_s", wall_s},
+      {"ms_per_step", median_ms},
+      {"threads", omp_get_max_threads()},
+      {"broken_pairs", stat("broken_pairs")},
+      {"disks", stat("disks")},
+      {"pieces", stat("pieces")},
+      {"emitted", system.particles_emitted()},
+      {"drained", system.particles_drained()},
+      {"fluid_passes", system.has_fluid_passes()},
+      {"phase_ms_per_step",
+       {{"hash", t.hash * per_step},
+        {"density", t.density * per_step},
+        {"elastic", t.state * per_step},
+        {"tearing", t.topology * per_step},
+        {"forces", t.forces * per_step},
+        {"integrate", t.integrate * per_step},
+        {"emit_drain", t.emit * per_step}}},
+      {"state_hash", hash_hex},
+      {"status", status},
+  };
+  if (status != "ok") summary["diagnostic"] = diagnostic;
+  write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  std::printf("%s: %s, %zu particles, %ld steps, %.3f s simulated in %.2f s wall (%.3f ms/step median), output in %s\n",
+              scene.name.c_str(), status.c_str(), p.size(), system.step_count(), system.time(), wall_s, median_ms,
+              dir.string().c_str());
+  return status == "ok" ? kExitOk : kExitUnstable;
+}
+
+int run_command(const std::string& scene_path, const std::vector<std::string>& sets, const RunOptions& o) {
+  std::unique_ptr<System> system;
+  fs::path dir;
+  long steps = 0;
+  int every = 0;
+  std::string format;
+  try {
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+    const MaterialRegistry registry = default_material_registry();
+    const Scene scene = load_scene(scene_path, registry, sets);
+    steps = resolve_steps(scene, o);
+    if (steps < 0) throw InputError("--steps", "must be >= 0");
+    every = o.every > 0 ? o.every : scene.output.every;
+    format = o.format.empty() ? scene.output.format : o.format;
+    if (format != "vtp" && format != "ply" && format != "both")
+      throw InputError("--format", "expected vtp, ply or both, got '" + format + "'");
+    system = build_system(scene, BuildOptions{o.max_particles});
+    dir = o.out_dir.empty() ? fs::path("out") / scene.name : fs::path(o.out_dir);
+    prepare_out_dir(dir, o.force);
+  } catch (const InputError& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  try {
+    return run_system(*system, dir.string(), steps, every, format, o.progress);
+  } catch (const std::exception& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
+int validate_command(const std::string& scene_path, const std::vector<std::string>& sets, std::uint64_t max_particles) {
+  try {
+    const MaterialRegistry registry = default_material_registry();
+    const Scene scene = load_scene(scene_path, registry, sets);
+    const auto system = build_system(scene, BuildOptions{max_particles});
+    std::printf("%s: valid, %zu particles\n", scene_path.c_str(), system->particles().size());
+    return kExitOk;
+  } catch (const InputError& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
+int diff_command(const std::string& run_a, const std::string& run_b, double tol) {
+  try {
+    const io::DiffResult r = io::diff_runs(run_a, run_b, tol);
+    io::print_diff(std::cout, r, tol);
+    return r.equal ? kExitOk : kExitDifferent;
+  } catch (const InputError& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
+}  // namespace sph

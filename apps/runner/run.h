@@ -1,0 +1,42 @@
+// `sph run`: build a system from a scene, step it, and write the run folder of DESIGN.md
+// (summary.json, stats.csv, scene.json, frames/, frames.pvd).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "runner/build.h"
+
+namespace sph {
+
+// Exit codes of the command-line contract.
+enum ExitCode : int { kExitOk = 0, kExitFailure = 1, kExitBadInput = 2, kExitUnstable = 3, kExitDifferent = 4 };
+
+struct RunOptions {
+  std::string out_dir;                 // "" -> out/<scene name>
+  std::optional<long> steps;           // overrides the scene's steps / duration
+  std::optional<double> duration;
+  int threads = 0;                     // 0: OpenMP default
+  std::string format;                  // "" -> scene's output.format
+  int every = 0;                       // 0 -> scene's output.every
+  bool force = false;                  // clear a non-empty output folder
+  bool progress = true;
+  std::uint64_t max_particles = 0;
+};
+
+// Loads the scene (with --set overrides), validates, builds and runs it. Returns the exit
+// code; messages go to standard error, the final one-line summary to standard output.
+int run_command(const std::string& scene_path, const std::vector<std::string>& sets, const RunOptions& options);
+
+// Runs an already built system, writing outputs into out_dir (which must exist and be empty).
+int run_system(System& system, const std::string& out_dir, long steps, int every, const std::string& format,
+               bool progress);
+
+// `sph validate`: load, validate and build, run nothing.
+int validate_command(const std::string& scene_path, const std::vector<std::string>& sets, std::uint64_t max_particles);
+
+// `sph diff`.
+int diff_command(const std::string& run_a, const std::string& run_b, double tol);
+
+}  // namespace sph

@@ -1,0 +1,6 @@
+file(GLOB SPH_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(SPH_BENCH_SOURCES)
+  add_executable(sph_bench ${SPH_BENCH_SOURCES})
+  target_link_libraries(sph_bench PRIVATE sph_runner benchmark::benchmark sph_build_flags)
+  target_compile_definitions(sph_bench PRIVATE SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,27 @@
+// Static colliders (plane, solid box, sphere, capsule) with penalty contact and Coulomb
+// friction. The paper hangs its bodies on a support bar: a capsule collider.
+#pragma once
+
+#include <vector>
+
+#include "common/particles.h"
+#include "common/scene.h"
+
+namespace sph {
+
+// Signed distance (scene units, negative inside the solid) and outward unit normal.
+Real collider_signed_distance(const ColliderDesc& c, const Vec3& p, Vec3& normal);
+
+struct Colliders {
+  std::vector<ColliderDesc> list;
+  Real particle_radius = 0.004;  // metres
+  Real sim_scale = 1;
+  Real default_stiffness = 20000, default_damping = 256;
+
+  // Normal: a_n = k d - c v.n for penetration d (metres) of the 2-radius shell, only pushing.
+  // Friction: Coulomb, |a_t| <= mu a_n, and never more than what stops the tangential
+  // velocity within this step (|v_t| / dt), so friction cannot reverse the sliding.
+  void apply(ParticleSet& particles, Real dt) const;
+};
+
+}  // namespace sph

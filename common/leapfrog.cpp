@@ -1,0 +1,21 @@
+#include "common/leapfrog.h"
+
+namespace sph {
+
+void leapfrog_advance(ParticleSet& p, Real dt, Real sim_scale) {
+  const Index n = static_cast<Index>(p.size());
+  const Real to_scene = dt / sim_scale;
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < n; ++i) {
+    if (p.flags[i] & (kFixed | kKinematic)) continue;
+    const Vec3& a = p.acceleration[i];
+    Vec3 v_half = (p.flags[i] & kNeedsStart) ? Vec3(p.velocity_eval[i] - a * (0.5 * dt)) : p.velocity[i];
+    v_half += a * dt;
+    p.velocity[i] = v_half;
+    p.velocity_eval[i] = v_half + a * (0.5 * dt);
+    p.position[i] += v_half * to_scene;
+    p.flags[i] &= static_cast<std::uint8_t>(~kNeedsStart);
+  }
+}
+
+}  // namespace sph

@@ -1,0 +1,98 @@
+// Uniform grid over the domain, rebuilt every step by a counting sort of particle indices
+// into cells. Particles outside the grid are clamped into its border cells; clamping never
+// separates two cells that were adjacent, so neighbour queries stay exact for them too.
+// Cells are internally 1e-8 (relatively) wider than cell_size, so that rounding in the cell
+// coordinates can never put two particles closer than cell_size two cells apart; a point
+// exactly on lo + k * cell_size therefore falls in cell k - 1.
+// A NaN coordinate is put into cell 0 on that axis (it never indexes out of bounds); such a
+// particle is nobody's neighbour, since every distance to it is NaN.
+//
+// Deterministic order: cells are visited z-major (z, then y, then x, each ascending) and
+// particles within a cell in ascending index order (the counting sort is stable).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include "common/types.h"
+
+namespace sph {
+
+class SpatialHash {
+ public:
+  // Grid covering [lo, hi] (scene units) with cubic cells of side `cell_size` (>= the query
+  // radius). At least one cell per axis; hi == lo on an axis gives one cell there.
+  // Throws std::invalid_argument for a non-finite box, hi < lo, cell_size <= 0, or a grid of
+  // more than 2^28 cells (or 2^20 on an axis). Leaves an empty (queryable) hash until build().
+  void configure(const Vec3& lo, const Vec3& hi, Real cell_size);
+
+  // Counting sort of all positions into cells.
+  void build(const std::vector<Vec3>& positions);
+
+  std::array<int, 3> cell_coords(const Vec3& p) const;  // clamped into the grid
+  int cell_index(const std::array<int, 3>& c) const { return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0]; }
+
+  // Calls f(j) for every particle j in the 27 cells around p (candidates: the caller checks
+  // the distance), in the deterministic order above.
+  template <class F>
+  void for_each_candidate(const Vec3& p, F&& f) const {
+    for_each_candidate_slot(p, [&](int k) { f(sorted_[k]); });
+  }
+
+  // The same walk, but f(k) gets the slot k of each candidate in sorted_indices() (the
+  // particle is sorted_indices()[k]): lets a caller read data it gathered into hash order.
+  template <class F>
+  void for_each_candidate_slot(const Vec3& p, F&& f) const {
+    const auto c = cell_coords(p);
+    const int z0 = std::max(c[2] - 1, 0), z1 = std::min(c[2] + 1, dims_[2] - 1);
+    const int y0 = std::max(c[1] - 1, 0), y1 = std::min(c[1] + 1, dims_[1] - 1);
+    const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, dims_[0] - 1);
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y) {
+        // Cells x0..x1 of one row are contiguous in the sorted index array.
+        const int first = cell_index({x0, y, z}), last = cell_index({x1, y, z});
+        for (int k = cell_start_[first]; k < cell_start_[last + 1]; ++k) f(k);
+      }
+  }
+
+  // Appends to `out` every particle in the cells that the box [lo, hi] overlaps (a superset
+  // of the particles inside the box), in the deterministic order above.
+  void query_aabb(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const;
+
+  const std::array<int, 3>& dims() const { return dims_; }
+  Real cell_size() const { return cell_size_; }
+  const Vec3& origin() const { return lo_; }
+  // Particle indices ordered by cell (z-major, ascending index within a cell); its size is
+  // the number of particles given to the last build().
+  const std::vector<Index>& sorted_indices() const { return sorted_; }
+
+ private:
+  Vec3 lo_ = Vec3::Zero();
+  Real cell_size_ = 1;
+  Real inv_cell_size_ = 1;
+  std::array<int, 3> dims_{1, 1, 1};
+  std::vector<int> cell_start_;      // size cells + 1: particles of cell c are sorted_[start[c], start[c+1])
+  std::vector<Index> sorted_;        // particle indices ordered by cell
+  std::vector<int> particle_cell_;   // scratch: cell of each particle
+};
+
+// Neighbour lists within a radius, in compressed rows: the neighbours of i are
+// index[offset[i] .. offset[i+1]), in the hash's deterministic order, i itself excluded.
+struct NeighbourList {
+  std::vector<std::uint32_t> offset;
+  std::vector<Index> index;
+  std::vector<Real> distance;  // |x_i - x_j| in scene units, same layout as index
+
+  std::size_t count(Index i) const { return offset[i + 1] - offset[i]; }
+};
+
+// Two passes over the hash (count, prefix sum, fill), parallel over particles with OpenMP;
+// the result is the same whatever the thread count. j is a neighbour of i when j != i and
+// |x_i - x_j|^2 < radius^2 (strictly: coincident particles are neighbours, those exactly
+// `radius` apart are not). `hash` must have been built from `positions`, and radius <=
+// hash.cell_size() (up to 5e-9 relative over is accepted); otherwise std::invalid_argument. Reuses `out`'s storage.
+void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
+                          NeighbourList& out);
+
+}  // namespace sph

@@ -1,0 +1,47 @@
+// Extension points of the unified step (DESIGN.md, "The step"). The elastic material and the
+// tearing subsystem plug in here; the fluid system knows nothing else about them.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/types.h"
+
+namespace sph {
+
+class System;
+
+// Per-frame numbers an extension reports (stats.csv columns, summary.json keys), e.g.
+// "elastic_energy", "broken_pairs", "disks", "pieces".
+using StatisticsMap = std::map<std::string, double>;
+
+// A named per-particle array an extension adds to the frames (1 or 3 components).
+struct ExtensionArray {
+  std::string name;
+  int components = 1;
+  std::vector<double> values;  // size n * components, in particle order
+};
+
+class Extension {
+ public:
+  virtual ~Extension() = default;
+  virtual std::string name() const = 0;
+
+  // Step 3 of DESIGN.md: after density and pressure (elastic: rotations, strain, stress).
+  virtual void update_state(System&) {}
+  // Step 4: topology changes (tearing: crack criterion, disks, visibility, pruning).
+  virtual void update_topology(System&) {}
+  // Step 5: add accelerations to particles().acceleration (after gravity and SPH forces,
+  // before walls and colliders).
+  virtual void accumulate_forces(System&) {}
+  // Particles were removed (drains): old_to_new[i] is the new index of old particle i, -1
+  // if it is gone. Also called after particles are appended (emitters), with the identity
+  // map over the old particles and the new size in `new_size`.
+  virtual void on_particles_changed(const std::vector<Index>& /*old_to_new*/, std::size_t /*new_size*/) {}
+
+  virtual void add_statistics(const System&, StatisticsMap&) const {}
+  virtual void add_frame_arrays(const System&, std::vector<ExtensionArray>&) const {}
+};
+
+}  // namespace sph

@@ -1,0 +1,297 @@
+#include "fluids/system.h"
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "common/handles.h"
+#include "common/leapfrog.h"
+
+namespace sph {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
+System::System(SystemSetup setup)
+    : scene_(std::move(setup.scene)),
+      materials_(std::move(setup.materials)),
+      particles_(std::move(setup.particles)),
+      handle_of_(std::move(setup.handle_of)),
+      emitter_mass_(std::move(setup.emitter_mass)),
+      emitter_accumulator_(scene_.emitters.size(), 0.0),
+      rng_(scene_.solver.seed),
+      poly6_(scene_.solver.smoothing_radius),
+      spiky_(scene_.solver.smoothing_radius),
+      viscosity_(scene_.solver.smoothing_radius) {
+  if (handle_of_.size() != particles_.size()) handle_of_.assign(particles_.size(), -1);
+  anchor_ = particles_.position;
+  const Real h_scene = scene_.solver.smoothing_radius / scene_.units.sim_scale;
+  hash_.configure(scene_.domain.min, scene_.domain.max, h_scene);
+
+  walls_.domain = scene_.domain;
+  walls_.particle_radius = scene_.solver.particle_radius;
+  walls_.sim_scale = scene_.units.sim_scale;
+  colliders_.list = scene_.colliders;
+  colliders_.particle_radius = scene_.solver.particle_radius;
+  colliders_.sim_scale = scene_.units.sim_scale;
+  colliders_.default_stiffness = scene_.domain.wall_stiffness;
+  colliders_.default_damping = scene_.domain.wall_damping;
+
+  // Model only what the scene requires: the SPH pressure passes run only when some particle
+  // (present or to be emitted) takes part in pressure.
+  for (auto m : particles_.material)
+    if (materials_[m].takes_part_in_pressure) pressure_active_ = true;
+  for (const auto& e : scene_.emitters)
+    if (materials_[scene_.material_index(e.material)].takes_part_in_pressure) pressure_active_ = true;
+  update_neighbourhoods();  // so the initial state (frame 0) has its densities and neighbours
+  if (pressure_active_) compute_density_pressure();
+}
+
+void System::update_neighbourhoods() {
+  hash_.build(particles_.position);
+  build_neighbour_list(hash_, particles_.position, scene_.solver.smoothing_radius / sim_scale(), neighbours_);
+}
+
+void System::add_extension(std::unique_ptr<Extension> extension) { extensions_.push_back(std::move(extension)); }
+
+void System::step() {
+  const auto t0 = Clock::now();
+  // 1. Spatial hash and neighbour lists, all particles.
+  update_neighbourhoods();
+  const auto t1 = Clock::now();
+  times_.hash += std::chrono::duration<double>(t1 - t0).count();
+
+  // 2. Density and pressure.
+  if (pressure_active_) compute_density_pressure();
+  const auto t2 = Clock::now();
+  times_.density += std::chrono::duration<double>(t2 - t1).count();
+
+  // 3. Elastic state; 4. topology (tearing).
+  for (auto& e : extensions_) e->update_state(*this);
+  const auto t3 = Clock::now();
+  times_.state += std::chrono::duration<double>(t3 - t2).count();
+  for (auto& e : extensions_) e->update_topology(*this);
+  const auto t4 = Clock::now();
+  times_.topology += std::chrono::duration<double>(t4 - t3).count();
+
+  // 5. Forces.
+  compute_forces();
+  const auto t5 = Clock::now();
+  times_.forces += std::chrono::duration<double>(t5 - t4).count();
+
+  // 6. Leapfrog for every moving particle; handles follow their paths.
+  integrate();
+  time_ += dt();
+  ++steps_;
+  const auto t6 = Clock::now();
+  times_.integrate += std::chrono::duration<double>(t6 - t5).count();
+
+  if (!scene_.emitters.empty()) emit();
+  if (!scene_.drains.empty()) drain();
+  times_.emit += seconds_since(t6);
+}
+
+// Mirror boundary (scene.domain.mirror): the walls within h of particle i, so its density
+// and forces also sum over the mirror images of its neighbours (and of itself). An image of
+// a neighbour within h of x_i is always the image of a neighbour already in i's list (for
+// particles on the domain side), so no second search is needed.
+int System::walls_near(Index i, std::array<WallPlane, 6>& near) const {
+  if (!scene_.domain.mirror) return 0;
+  const Real h_scene = smoothing_radius() / sim_scale();
+  int count = 0;
+  for (const WallPlane& w : wall_planes_)
+    if (w.distance(particles_.position[i]) < h_scene) near[count++] = w;
+  return count;
+}
+
+void System::compute_density_pressure() {
+  ParticleSet& p = particles_;
+  const Index n = static_cast<Index>(p.size());
+  const Real scale = sim_scale(), h2 = smoothing_radius() * smoothing_radius();
+  const Real self_w = poly6_.value_r2(0);
+  wall_planes_ = walls_.planes(time_);
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < n; ++i) {
+    const MaterialInfo& mi = materials_[p.material[i]];
+    if (!mi.takes_part_in_pressure) continue;
+    // rho_i = sum_j m_j W_poly6(r_ij), self term included (FLUIDS v.2 leaves it out).
+    Real rho = p.mass[i] * self_w;
+    for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
+      const Index j = neighbours_.index[k];
+      if (!materials_[p.material[j]].takes_part_in_pressure) continue;
+      const Real r = neighbours_.distance[k] * scale;
+      rho += p.mass[j] * poly6_.value_r2(r * r);
+    }
+    std::array<WallPlane, 6> near;
+    const int walls = walls_near(i, near);
+    for (int w = 0; w < walls; ++w) {
+      const Vec3& xi = p.position[i];
+      const Real r2_self = (xi - near[w].mirror(xi)).squaredNorm() * scale * scale;
+      if (r2_self < h2) rho += p.mass[i] * poly6_.value_r2(r2_self);
+      for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
+        const Index j = neighbours_.index[k];
+        if (!materials_[p.material[j]].takes_part_in_pressure) continue;
+        const Real r2 = (xi - near[w].mirror(p.position[j])).squaredNorm() * scale * scale;
+        if (r2 < h2) rho += p.mass[j] * poly6_.value_r2(r2);
+      }
+    }
+    p.density[i] = rho;
+    Real pressure = mi.stiffness * (rho - mi.rest_density);  // FLUIDS v.2: k_int (rho - rho_0)
+    if (mi.clamp_negative_pressure && pressure < 0) pressure = 0;
+    p.pressure[i] = pressure;
+  }
+}
+
+void System::compute_forces() {
+  ParticleSet& p = particles_;
+  const Index n = static_cast<Index>(p.size());
+  const Real scale = sim_scale(), h = smoothing_radius();
+  const Vec3 g = scene_.solver.gravity;
+  const Real limit = scene_.solver.acceleration_limit;
+  const auto& pg = scene_.solver.point_gravity;
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < n; ++i) {
+    Vec3 a_sph = Vec3::Zero();
+    const MaterialInfo& mi = materials_[p.material[i]];
+    if (pressure_active_ && mi.takes_part_in_pressure) {
+      const Vec3& xi = p.position[i];
+      const Vec3& vi = p.velocity_eval[i];
+      // a_i += m_j [-(p_i + p_j)/2 grad W_spiky + mu lap W_visc (v_j - v_i)] / (rho_i rho_j)
+      // (FLUIDS v.2 / Muller 2003 eqs. 10 and 14, symmetrised); mu is the pair's mean.
+      auto pair_term = [&](Index j, const Vec3& xj, const Vec3& vj) {
+        const Vec3 rij = (xi - xj) * scale;
+        const Real r = rij.norm();
+        if (r >= h) return;
+        const MaterialInfo& mj = materials_[p.material[j]];
+        Vec3 term = (-0.5 * (p.pressure[i] + p.pressure[j])) * spiky_.gradient(rij, r);
+        const Real mu = 0.5 * (mi.viscosity + mj.viscosity);
+        if (mu > 0) term += (mu * viscosity_.laplacian(r)) * (vj - vi);
+        a_sph += term * (p.mass[j] / (p.density[i] * p.density[j]));
+      };
+      for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
+        const Index j = neighbours_.index[k];
+        if (materials_[p.material[j]].takes_part_in_pressure) pair_term(j, p.position[j], p.velocity_eval[j]);
+      }
+      std::array<WallPlane, 6> near;
+      const int walls = walls_near(i, near);
+      for (int w = 0; w < walls; ++w) {
+        pair_term(i, near[w].mirror(xi), near[w].mirror_velocity(vi));
+        for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
+          const Index j = neighbours_.index[k];
+          if (materials_[p.material[j]].takes_part_in_pressure)
+            pair_term(j, near[w].mirror(p.position[j]), near[w].mirror_velocity(p.velocity_eval[j]));
+        }
+      }
+      // The FLUIDS "speed limit" caps this SPH acceleration, not the velocity.
+      if (limit > 0) {
+        const Real len = a_sph.norm();
+        if (len > limit) a_sph *= limit / len;
+      }
+    }
+    Vec3 a = a_sph + g;
+    if (pg) {
+      const Vec3 d = pg->center - p.position[i];
+      const Real len = d.norm();
+      if (len > 0) a += (pg->strength / len) * d;
+    }
+    p.acceleration[i] = a;
+  }
+  for (auto& e : extensions_) e->accumulate_forces(*this);
+  walls_.apply(p, time_);
+  colliders_.apply(p, dt());
+}
+
+void System::integrate() {
+  leapfrog_advance(particles_, dt(), sim_scale());
+  // Handles and fixed particles: positions prescribed, velocity that of the path.
+  const Real t_next = time_ + dt();
+  const Index n = static_cast<Index>(particles_.size());
+  for (Index i = 0; i < n; ++i) {
+    if (particles_.flags[i] & kFixed) {
+      particles_.velocity[i].setZero();
+      particles_.velocity_eval[i].setZero();
+    } else if (handle_of_[i] >= 0) {
+      const auto& path = scene_.handles[handle_of_[i]].path;
+      particles_.position[i] = anchor_[i] + path_offset(path, t_next);
+      const Vec3 v = path_velocity(path, t_next) * sim_scale();
+      particles_.velocity[i] = v;
+      particles_.velocity_eval[i] = v;
+    }
+  }
+}
+
+void System::emit() {
+  const std::size_t before = particles_.size();
+  for (std::size_t e = 0; e < scene_.emitters.size(); ++e) {
+    const EmitterDesc& em = scene_.emitters[e];
+    if (time_ < em.start || (em.stop && time_ > *em.stop)) continue;
+    emitter_accumulator_[e] += em.rate * dt();
+    const int count = static_cast<int>(std::floor(emitter_accumulator_[e]));
+    emitter_accumulator_[e] -= count;
+    const Vec3 dir = em.direction.normalized();
+    // Orthonormal basis (u, w) across the direction.
+    const Vec3 helper = std::abs(dir.x()) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+    const Vec3 u = dir.cross(helper).normalized(), w = dir.cross(u);
+    const Real radius = em.radius > 0 ? em.radius : em.spacing;
+    const Real cos_spread = std::cos(em.spread * std::numbers::pi / 180);
+    const int mat = scene_.material_index(em.material);
+    for (int k = 0; k < count; ++k) {
+      // Direction uniform on the spherical cap of half-angle `spread`.
+      const Real cz = 1 - rng_.uniform() * (1 - cos_spread), phi = 2 * std::numbers::pi * rng_.uniform();
+      const Real sz = std::sqrt(std::max(Real(0), 1 - cz * cz));
+      const Vec3 d = cz * dir + sz * (std::cos(phi) * u + std::sin(phi) * w);
+      // Start point uniform on the emission disk, staggered along the stream by the
+      // fraction of the step at which it left, so one step's particles never coincide.
+      const Real rr = radius * std::sqrt(rng_.uniform()), ang = 2 * std::numbers::pi * rng_.uniform();
+      const Real travelled = em.speed * dt() * (Real(k) / count) / sim_scale();
+      const Vec3 x = em.position + rr * (std::cos(ang) * u + std::sin(ang) * w) + travelled * d;
+      particles_.add(x, em.speed * d, emitter_mass_[e], mat);
+      handle_of_.push_back(-1);
+      anchor_.push_back(x);
+      ++emitted_;
+    }
+  }
+  if (particles_.size() != before && !extensions_.empty()) {
+    std::vector<Index> identity(before);
+    for (std::size_t i = 0; i < before; ++i) identity[i] = static_cast<Index>(i);
+    for (auto& ext : extensions_) ext->on_particles_changed(identity, particles_.size());
+  }
+}
+
+void System::drain() {
+  const std::size_t n = particles_.size();
+  std::vector<std::uint8_t> keep(n, 1);
+  bool any = false;
+  for (std::size_t i = 0; i < n; ++i)
+    for (const auto& d : scene_.drains)
+      if (d.shape.contains(particles_.position[i])) {
+        keep[i] = 0;
+        any = true;
+        break;
+      }
+  if (!any) return;
+  const auto old_to_new = particles_.compact(keep);
+  particles_changed(old_to_new);
+}
+
+void System::particles_changed(const std::vector<Index>& old_to_new) {
+  std::size_t w = 0;
+  for (std::size_t r = 0; r < old_to_new.size(); ++r) {
+    if (old_to_new[r] < 0) {
+      ++drained_;
+      continue;
+    }
+    handle_of_[w] = handle_of_[r];
+    anchor_[w] = anchor_[r];
+    ++w;
+  }
+  handle_of_.resize(w);
+  anchor_.resize(w);
+  for (auto& e : extensions_) e->on_particles_changed(old_to_new, particles_.size());
+}
+
+}  // namespace sph

@@ -1,0 +1,103 @@
+// The FLUIDS-style particle system: one particle set, one spatial hash, one leapfrog
+// integrator, and the unified step of DESIGN.md for every material. Fluid SPH (Muller et al.
+// 2003, as in FLUIDS v.2) is built in; other materials plug in as extensions.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "common/colliders.h"
+#include "common/kernels.h"
+#include "common/particles.h"
+#include "common/random.h"
+#include "common/scene.h"
+#include "common/spatial_hash.h"
+#include "common/walls.h"
+#include "fluids/extension.h"
+#include "fluids/materials.h"
+
+namespace sph {
+
+// Wall-clock seconds spent in each phase of the step, summed since the start.
+struct PhaseTimes {
+  double hash = 0, density = 0, state = 0, topology = 0, forces = 0, integrate = 0, emit = 0;
+  double total() const { return hash + density + state + topology + forces + integrate + emit; }
+};
+
+struct SystemSetup {
+  Scene scene;                         // validated scene (units, solver, domain, boundaries, ...)
+  std::vector<MaterialInfo> materials; // same order as scene.materials
+  ParticleSet particles;               // initial particles, materials and flags assigned
+  std::vector<std::int32_t> handle_of; // per particle: index into scene.handles, or -1
+  std::vector<Real> emitter_mass;      // per emitter: mass of each emitted particle
+};
+
+class System {
+ public:
+  explicit System(SystemSetup setup);
+
+  void add_extension(std::unique_ptr<Extension> extension);
+
+  // Advances one time step dt.
+  void step();
+
+  ParticleSet& particles() { return particles_; }
+  const ParticleSet& particles() const { return particles_; }
+  const Scene& scene() const { return scene_; }
+  const std::vector<MaterialInfo>& materials() const { return materials_; }
+  const SpatialHash& hash() const { return hash_; }
+  const NeighbourList& neighbours() const { return neighbours_; }
+  const std::vector<std::unique_ptr<Extension>>& extensions() const { return extensions_; }
+
+  Real dt() const { return scene_.solver.dt; }
+  Real time() const { return time_; }
+  long step_count() const { return steps_; }
+  Real sim_scale() const { return scene_.units.sim_scale; }
+  Real smoothing_radius() const { return scene_.solver.smoothing_radius; }  // h, metres
+  const PhaseTimes& phase_times() const { return times_; }
+  bool has_fluid_passes() const { return pressure_active_; }
+
+  long particles_emitted() const { return emitted_; }
+  long particles_drained() const { return drained_; }
+  // Anchor (start) position of every particle of a handle, scene units.
+  const std::vector<Vec3>& handle_anchor() const { return anchor_; }
+  const std::vector<std::int32_t>& handle_of() const { return handle_of_; }
+
+ private:
+  void update_neighbourhoods();
+  int walls_near(Index i, std::array<WallPlane, 6>& near) const;
+  void compute_density_pressure();
+  void compute_forces();
+  void integrate();
+  void emit();
+  void drain();
+  void particles_changed(const std::vector<Index>& old_to_new);
+
+  Scene scene_;
+  std::vector<MaterialInfo> materials_;
+  ParticleSet particles_;
+  std::vector<std::int32_t> handle_of_;
+  std::vector<Vec3> anchor_;
+  std::vector<Real> emitter_mass_;
+  std::vector<Real> emitter_accumulator_;
+  SplitMix64 rng_;
+
+  SpatialHash hash_;
+  NeighbourList neighbours_;
+  Poly6Kernel poly6_;
+  SpikyKernel spiky_;
+  ViscosityKernel viscosity_;
+  BoxWalls walls_;
+  std::array<WallPlane, 6> wall_planes_;  // this step's walls (mirror boundary)
+  Colliders colliders_;
+  std::vector<std::unique_ptr<Extension>> extensions_;
+
+  bool pressure_active_ = false;  // some material takes part in SPH pressure
+  Real time_ = 0;
+  long steps_ = 0;
+  long emitted_ = 0, drained_ = 0;
+  PhaseTimes times_;
+};
+
+}  // namespace sph

@@ -1,0 +1,44 @@
+include(GoogleTest)
+# One test executable per layer: every *.cpp in tests/<folder>/ belongs to it. Tests that take
+# long live in tests/<folder>/long/, a second executable labelled `long` that `make test`
+# leaves out (`make test-all` runs it).
+function(sph_add_test_executable target label_list glob)
+  file(GLOB sources CONFIGURE_DEPENDS ${glob})
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest_main sph_build_flags)
+  target_compile_definitions(${target} PRIVATE SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(TARGET sph)
+    target_compile_definitions(${target} PRIVATE SPH_BINARY="$<TARGET_FILE:sph>")
+    add_dependencies(${target} sph)
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label_list}")
+endfunction()
+
+function(sph_add_test_folder folder)
+  sph_add_test_executable(sph_tests_${folder} "${folder}" ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp ${ARGN})
+  sph_add_test_executable(sph_tests_${folder}_long "${folder};long" ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/long/*.cpp ${ARGN})
+endfunction()
+
+sph_add_test_folder(common sph_common)
+sph_add_test_folder(fluids sph_fluids)
+if(TARGET sph_runner)
+  sph_add_test_folder(apps sph_runner)
+endif()
+
+# --- install + example test (setup) ---
+# Installs this build tree to a scratch prefix and builds examples/host against it.
+add_test(NAME example_host_builds
+  COMMAND ${CMAKE_COMMAND}
+    -DSPH_BUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSPH_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example_host
+    "-DGENERATOR=${CMAKE_GENERATOR}"
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DSCENE=${PROJECT_SOURCE_DIR}/scenes/default.json
+    -DSTEPS=5
+    -P ${PROJECT_SOURCE_DIR}/examples/host/run_against_install.cmake)
+set_tests_properties(example_host_builds PROPERTIES LABELS slow TIMEOUT 300)
+# --- end install + example test (setup) ---

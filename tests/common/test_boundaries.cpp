@@ -1,0 +1,118 @@
+// Box walls, colliders and handle paths.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/colliders.h"
+#include "common/handles.h"
+#include "common/walls.h"
+
+namespace sph {
+namespace {
+
+TEST(BoxWalls, PenaltySpringAndDamperAsInFluids) {
+  BoxWalls w;
+  w.domain.min = Vec3(0, 0, 0);
+  w.domain.max = Vec3(10, 10, 10);
+  w.domain.wall_stiffness = 1000;
+  w.domain.wall_damping = 10;
+  w.particle_radius = 0.5;  // reach 1 scene unit at sim_scale 1
+  w.sim_scale = 1;
+  ParticleSet p;
+  p.add(Vec3(5, 5, 0.25), Vec3(0, 0, -2), 1, 0);  // 0.75 into the floor's shell, moving down
+  p.add(Vec3(5, 5, 5), Vec3::Zero(), 1, 0);       // far from every wall
+  w.apply(p, 0);
+  EXPECT_NEAR(p.acceleration[0].z(), 1000 * 0.75 + 10 * 2, 1e-12);
+  EXPECT_NEAR(p.acceleration[0].x(), 0, 1e-12);
+  EXPECT_EQ(p.acceleration[1], Vec3::Zero());
+}
+
+TEST(BoxWalls, SlopedFloorPushesAlongItsNormal) {
+  BoxWalls w;
+  w.domain.min = Vec3(0, 0, 0);
+  w.domain.max = Vec3(10, 10, 10);
+  w.domain.floor_slope = 0.5;
+  w.domain.wall_damping = 0;
+  w.particle_radius = 0.5;
+  ParticleSet p;
+  p.add(Vec3(4, 5, 2), Vec3::Zero(), 1, 0);  // floor at z = 2 here: on the plane
+  w.apply(p, 0);
+  const Vec3 n = Vec3(-0.5, 0, 1).normalized();
+  EXPECT_NEAR(p.acceleration[0].dot(n), w.domain.wall_stiffness * 1.0, 1e-9);
+  EXPECT_NEAR((p.acceleration[0] - p.acceleration[0].dot(n) * n).norm(), 0, 1e-9);
+}
+
+TEST(BoxWalls, MovingWallStartsAtRestAndReachesItsAmplitude) {
+  BoxWalls w;
+  w.domain.wall_motion = WallMotion{0, false, 2.0, 0.5, 1.0};
+  EXPECT_EQ(w.moving_wall_offset(0.5), 0);
+  EXPECT_NEAR(w.moving_wall_offset(1.0), 0, 1e-15);
+  EXPECT_NEAR(w.moving_wall_offset(2.0), 2.0, 1e-12);  // half a period after the start
+  EXPECT_NEAR(w.moving_wall_speed(1.0), 0, 1e-15);
+  // The speed is the derivative of the offset.
+  const Real t = 1.3, e = 1e-6;
+  EXPECT_NEAR(w.moving_wall_speed(t), (w.moving_wall_offset(t + e) - w.moving_wall_offset(t - e)) / (2 * e), 1e-6);
+}
+
+TEST(Colliders, SignedDistancesOfEachShape) {
+  Vec3 n;
+  ColliderDesc plane;
+  plane.point = Vec3(0, 0, 1);
+  plane.normal = Vec3(0, 0, 2);
+  EXPECT_NEAR(collider_signed_distance(plane, Vec3(3, 4, 1.5), n), 0.5, 1e-15);
+  EXPECT_EQ(n, Vec3(0, 0, 1));
+  ColliderDesc sphere;
+  sphere.type = ColliderDesc::Type::Sphere;
+  sphere.radius = 1;
+  EXPECT_NEAR(collider_signed_distance(sphere, Vec3(0, 3, 0), n), 2, 1e-15);
+  EXPECT_NEAR(n.y(), 1, 1e-15);
+  ColliderDesc capsule;
+  capsule.type = ColliderDesc::Type::Capsule;
+  capsule.a = Vec3(0, 0, 0);
+  capsule.b = Vec3(4, 0, 0);
+  capsule.radius = 0.5;
+  EXPECT_NEAR(collider_signed_distance(capsule, Vec3(2, 0, 1), n), 0.5, 1e-15);
+  EXPECT_NEAR(collider_signed_distance(capsule, Vec3(-1, 0, 0), n), 0.5, 1e-15);
+  EXPECT_NEAR(collider_signed_distance(capsule, Vec3(2, 0.25, 0), n), -0.25, 1e-15);
+  ColliderDesc box;
+  box.type = ColliderDesc::Type::Box;
+  box.min = Vec3(0, 0, 0);
+  box.max = Vec3(2, 2, 2);
+  EXPECT_NEAR(collider_signed_distance(box, Vec3(1, 1, 2.5), n), 0.5, 1e-15);
+  EXPECT_EQ(n, Vec3(0, 0, 1));
+  EXPECT_NEAR(collider_signed_distance(box, Vec3(3, 3, 1), n), std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(collider_signed_distance(box, Vec3(1, 1.8, 1), n), -0.2, 1e-15);
+  EXPECT_EQ(n, Vec3(0, 1, 0));
+}
+
+TEST(Colliders, CoulombFrictionIsBoundedByMuTimesNormalAndNeverReversesSliding) {
+  Colliders c;
+  ColliderDesc floor;
+  floor.friction = 0.5;
+  floor.damping = 0.0;
+  floor.stiffness = 100.0;
+  c.list = {floor};
+  c.particle_radius = 0.5;
+  ParticleSet p;
+  p.add(Vec3(0, 0, 0.5), Vec3(10, 0, 0), 1, 0);    // fast slide: friction = mu a_n
+  p.add(Vec3(0, 0, 0.5), Vec3(1e-4, 0, 0), 1, 0);  // slow slide: friction stops it, no more
+  const Real dt = 0.01;
+  c.apply(p, dt);
+  EXPECT_NEAR(p.acceleration[0].z(), 100 * 0.5, 1e-12);
+  EXPECT_NEAR(p.acceleration[0].x(), -0.5 * 50, 1e-12);
+  EXPECT_NEAR(p.acceleration[1].x(), -1e-4 / dt, 1e-15);
+}
+
+TEST(HandlePath, PiecewiseLinearAndHeldOutsideTheKeys) {
+  const std::vector<Keyframe> path = {{1.0, Vec3(0, 0, 0)}, {2.0, Vec3(2, 0, 0)}, {4.0, Vec3(2, 4, 0)}};
+  EXPECT_EQ(path_offset(path, 0.0), Vec3(0, 0, 0));
+  EXPECT_EQ(path_offset(path, 1.5), Vec3(1, 0, 0));
+  EXPECT_EQ(path_offset(path, 3.0), Vec3(2, 2, 0));
+  EXPECT_EQ(path_offset(path, 9.0), Vec3(2, 4, 0));
+  EXPECT_EQ(path_velocity(path, 1.5), Vec3(2, 0, 0));
+  EXPECT_EQ(path_velocity(path, 3.0), Vec3(0, 2, 0));
+  EXPECT_EQ(path_velocity(path, 9.0), Vec3(0, 0, 0));
+}
+
+}  // namespace
+}  // namespace sph

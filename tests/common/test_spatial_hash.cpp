@@ -1,0 +1,322 @@
+// Spatial hash and neighbour lists against a brute-force O(n^2) search.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <tuple>
+#include <vector>
+
+#include "common/spatial_hash.h"
+
+namespace sph {
+namespace {
+
+// The documented order of neighbours: by cell (z-major linear index), then by index.
+std::vector<std::vector<Index>> brute_force(const SpatialHash& hash, const std::vector<Vec3>& x, Real radius) {
+  const Index n = static_cast<Index>(x.size());
+  std::vector<std::vector<Index>> result(n);
+  for (Index i = 0; i < n; ++i) {
+    for (Index j = 0; j < n; ++j)
+      if (j != i && (x[i] - x[j]).squaredNorm() < radius * radius) result[i].push_back(j);
+    std::sort(result[i].begin(), result[i].end(), [&](Index a, Index b) {
+      return std::make_tuple(hash.cell_index(hash.cell_coords(x[a])), a) <
+             std::make_tuple(hash.cell_index(hash.cell_coords(x[b])), b);
+    });
+  }
+  return result;
+}
+
+// Builds the hash and the list and checks them against brute force: same sets, the
+// documented order, and distances equal to |x_i - x_j| exactly.
+void expect_matches_brute_force(const Vec3& lo, const Vec3& hi, Real cell, Real radius,
+                                const std::vector<Vec3>& x) {
+  SpatialHash hash;
+  hash.configure(lo, hi, cell);
+  hash.build(x);
+  NeighbourList list;
+  build_neighbour_list(hash, x, radius, list);
+  const auto expected = brute_force(hash, x, radius);
+  ASSERT_EQ(list.offset.size(), x.size() + 1);
+  ASSERT_EQ(list.index.size(), list.offset.back());
+  ASSERT_EQ(list.distance.size(), list.index.size());
+  std::size_t total = 0;
+  for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
+    const std::vector<Index> got(list.index.begin() + list.offset[i], list.index.begin() + list.offset[i + 1]);
+    ASSERT_EQ(got, expected[i]) << "particle " << i;
+    for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k)
+      EXPECT_EQ(list.distance[k], (x[i] - x[list.index[k]]).norm());
+    total += got.size();
+  }
+  EXPECT_GT(total, 0u);  // every scene here has pairs
+}
+
+std::vector<Vec3> random_points(std::size_t n, const Vec3& lo, const Vec3& hi, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<Vec3> x(n);
+  for (auto& p : x)
+    for (int a = 0; a < 3; ++a) p[a] = std::uniform_real_distribution<Real>(lo[a], hi[a])(rng);
+  return x;
+}
+
+TEST(SpatialHash, DimsAndCellCoordsByHand) {
+  SpatialHash hash;
+  hash.configure(Vec3(0, 0, 0), Vec3(1, 0.5, 0.3), 0.25);
+  EXPECT_EQ(hash.dims(), (std::array<int, 3>{4, 2, 2}));  // 0.3 / 0.25 rounds up to 2
+  EXPECT_EQ(hash.cell_coords(Vec3(0, 0, 0)), (std::array<int, 3>{0, 0, 0}));
+  // Cells are 1e-8 wider than asked: a point on a nominal border stays in the lower cell.
+  EXPECT_EQ(hash.cell_coords(Vec3(0.25, 0.25, 0.25)), (std::array<int, 3>{0, 0, 0}));
+  EXPECT_EQ(hash.cell_coords(Vec3(0.2500001, 0.2500001, 0.25)), (std::array<int, 3>{1, 1, 0}));
+  EXPECT_EQ(hash.cell_coords(Vec3(0.74, 0.1, 0.26)), (std::array<int, 3>{2, 0, 1}));
+  EXPECT_EQ(hash.cell_coords(Vec3(1, 0.5, 0.5)), (std::array<int, 3>{3, 1, 1}));      // hi: last cell
+  EXPECT_EQ(hash.cell_coords(Vec3(-5, 7, 1e300)), (std::array<int, 3>{0, 1, 1}));    // clamped
+  const Real inf = std::numeric_limits<Real>::infinity(), nan = std::numeric_limits<Real>::quiet_NaN();
+  EXPECT_EQ(hash.cell_coords(Vec3(-inf, inf, nan)), (std::array<int, 3>{0, 1, 0}));  // NaN: cell 0
+  EXPECT_EQ(hash.cell_index({3, 1, 1}), 15);                                          // z-major
+  EXPECT_EQ(hash.cell_index({1, 0, 1}), 9);
+  hash.configure(Vec3(1, 1, 1), Vec3(1, 1, 1), 0.5);  // a point domain: one cell
+  EXPECT_EQ(hash.dims(), (std::array<int, 3>{1, 1, 1}));
+}
+
+TEST(SpatialHash, ConfigureRejectsBadGrids) {
+  SpatialHash hash;
+  const Real nan = std::numeric_limits<Real>::quiet_NaN();
+  EXPECT_THROW(hash.configure(Vec3::Zero(), Vec3::Ones(), 0), std::invalid_argument);
+  EXPECT_THROW(hash.configure(Vec3::Zero(), Vec3::Ones(), -1), std::invalid_argument);
+  EXPECT_THROW(hash.configure(Vec3::Zero(), Vec3::Ones(), nan), std::invalid_argument);
+  EXPECT_THROW(hash.configure(Vec3::Zero(), Vec3(1, nan, 1), 0.1), std::invalid_argument);
+  EXPECT_THROW(hash.configure(Vec3::Zero(), Vec3(1, -1, 1), 0.1), std::invalid_argument);
+  EXPECT_THROW(hash.configure(Vec3::Zero(), Vec3::Ones(), 1e-4), std::invalid_argument);  // 1e12 cells
+}
+
+TEST(SpatialHash, CellsHoldAscendingIndicesInZMajorOrder) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const auto x = random_points(3000, Vec3::Constant(-0.2), Vec3::Constant(1.2), 1);
+  SpatialHash hash;
+  hash.configure(lo, hi, 0.125);
+  hash.build(x);
+  const auto& order = hash.sorted_indices();
+  ASSERT_EQ(order.size(), x.size());
+  std::vector<Index> seen(order);
+  std::sort(seen.begin(), seen.end());
+  for (Index i = 0; i < static_cast<Index>(x.size()); ++i) ASSERT_EQ(seen[i], i);  // a permutation
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    const auto key = [&](Index i) { return std::make_tuple(hash.cell_index(hash.cell_coords(x[i])), i); };
+    ASSERT_LT(key(order[k - 1]), key(order[k]));
+  }
+  // for_each_candidate yields exactly the particles of the 27 (clamped) cells around p.
+  const Vec3 p(0.3, 0.99, 0.01);
+  const auto c = hash.cell_coords(p);
+  std::vector<Index> got, expected;
+  hash.for_each_candidate(p, [&](Index j) { got.push_back(j); });
+  for (Index i : order) {
+    const auto ci = hash.cell_coords(x[i]);
+    bool near = true;
+    for (int a = 0; a < 3; ++a) near = near && std::abs(ci[a] - c[a]) <= 1;
+    if (near) expected.push_back(i);
+  }
+  EXPECT_EQ(got, expected);
+  EXPECT_FALSE(got.empty());
+}
+
+TEST(SpatialHash, RandomSetMatchesBruteForce) {
+  const Vec3 lo(0, 0, 0), hi(1, 0.6, 0.8);
+  expect_matches_brute_force(lo, hi, 0.1, 0.1, random_points(2500, lo, hi, 2));
+}
+
+TEST(SpatialHash, RadiusSmallerThanCell) {
+  const Vec3 lo(-1, -1, -1), hi(1, 1, 1);
+  expect_matches_brute_force(lo, hi, 0.25, 0.07, random_points(3000, lo, hi, 3));
+}
+
+TEST(SpatialHash, ParticlesOnCellBordersAndCoincident) {
+  // Coordinates k * cell (every cell border) and k * cell / 2, with every point twice:
+  // coincident pairs are neighbours at distance 0; pairs exactly `radius` apart may or may
+  // not be, as |x_i - x_j|^2 < radius^2 decides in floating point (brute force decides alike).
+  const Real cell = 0.1;
+  std::vector<Vec3> x;
+  for (int i = 0; i <= 8; ++i)
+    for (int j = 0; j <= 6; ++j)
+      for (int k = 0; k <= 4; ++k) {
+        const Vec3 p(i * cell / 2, j * cell / 2, k * cell);
+        x.push_back(p);
+        x.push_back(p);
+      }
+  expect_matches_brute_force(Vec3::Zero(), Vec3(0.4, 0.3, 0.4), cell, cell, x);
+  SpatialHash hash;
+  hash.configure(Vec3::Zero(), Vec3(0.4, 0.3, 0.4), cell);
+  hash.build(x);
+  NeighbourList list;
+  build_neighbour_list(hash, x, cell, list);
+  EXPECT_EQ(list.index[list.offset[0]], 1);  // particle 0's twin comes first (same cell, lowest index)
+  EXPECT_EQ(list.distance[list.offset[0]], 0.0);
+}
+
+TEST(SpatialHash, PairsAHairCloserThanTheCellSizeAreFound) {
+  // Pairs across a border, a few ulps closer than cell size = radius: rounding in the cell
+  // coordinates must not put them two cells apart (it did, for ~1% of them, without slack).
+  const Real cell = 1.0 / 3.0;
+  const Vec3 lo(-0.7, 0.3, 0.01);
+  std::mt19937_64 rng(12);
+  std::uniform_int_distribution<int> k(1, 28);
+  std::uniform_int_distribution<int> ulps(1, 8);
+  std::vector<Vec3> x;
+  for (int pair = 0; pair < 3000; ++pair) {
+    Real a = lo[0] + k(rng) * cell;
+    for (int u = ulps(rng); u > 0; --u) a = std::nextafter(a, pair % 2 ? 1e9 : -1e9);
+    Real b = a + cell;
+    for (int u = ulps(rng); u > 0; --u) b = std::nextafter(b, -1e9);
+    const Real y = lo[1] + (pair % 30) * cell + 0.5 * cell, z = lo[2] + (pair / 30 % 30) * cell + 0.5 * cell;
+    x.push_back(Vec3(a, y, z));
+    x.push_back(Vec3(b, y, z));
+  }
+  expect_matches_brute_force(lo, lo + Vec3::Constant(30 * cell), cell, cell, x);
+}
+
+TEST(SpatialHash, ParticlesOutsideTheDomain) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  // Near outside: up to one and a half cells beyond every face, so pairs straddle the border.
+  auto x = random_points(2500, Vec3::Constant(-0.15), Vec3::Constant(1.15), 4);
+  // Far outside: a cluster beyond each corner, far away, with neighbours among themselves.
+  for (const Vec3& centre : {Vec3(-50, -50, -50), Vec3(80, 80, 80), Vec3(1e6, -3, 0.5)}) {
+    const auto cluster = random_points(60, centre - Vec3::Constant(0.1), centre + Vec3::Constant(0.1), 5);
+    x.insert(x.end(), cluster.begin(), cluster.end());
+  }
+  expect_matches_brute_force(lo, hi, 0.1, 0.1, x);
+}
+
+TEST(SpatialHash, GridWithOneCell) {
+  const Vec3 lo(0, 0, 0), hi(0.5, 0.5, 0.5);
+  const auto x = random_points(600, Vec3::Constant(-0.2), Vec3::Constant(0.7), 6);
+  SpatialHash hash;
+  hash.configure(lo, hi, 1.0);
+  EXPECT_EQ(hash.dims(), (std::array<int, 3>{1, 1, 1}));
+  expect_matches_brute_force(lo, hi, 1.0, 0.2, x);
+}
+
+TEST(SpatialHash, EmptyParticleSet) {
+  SpatialHash hash;
+  hash.configure(Vec3::Zero(), Vec3::Ones(), 0.1);
+  const std::vector<Vec3> none;
+  hash.build(none);
+  NeighbourList list;
+  list.index = {7};  // stale content is replaced
+  build_neighbour_list(hash, none, 0.1, list);
+  EXPECT_EQ(list.offset, std::vector<std::uint32_t>{0});
+  EXPECT_TRUE(list.index.empty());
+  std::vector<Index> out;
+  hash.query_aabb(Vec3::Zero(), Vec3::Ones(), out);
+  EXPECT_TRUE(out.empty());
+  int calls = 0;
+  hash.for_each_candidate(Vec3::Constant(0.5), [&](Index) { ++calls; });
+  EXPECT_EQ(calls, 0);
+}
+
+TEST(SpatialHash, NaNPositionsHaveNoNeighbours) {
+  const Real nan = std::numeric_limits<Real>::quiet_NaN();
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  auto x = random_points(500, lo, hi, 7);
+  x[10] = Vec3(nan, 0.5, 0.5);
+  x[20] = Vec3(nan, nan, nan);
+  x[30] = Vec3(0.05, nan, 0.95);
+  SpatialHash hash;
+  hash.configure(lo, hi, 0.2);
+  hash.build(x);
+  EXPECT_EQ(hash.cell_coords(x[30]), (std::array<int, 3>{0, 0, 4}));
+  NeighbourList list;
+  build_neighbour_list(hash, x, 0.2, list);
+  for (Index i : {10, 20, 30}) EXPECT_EQ(list.count(i), 0u);
+  for (Index j : list.index) EXPECT_TRUE(j != 10 && j != 20 && j != 30);
+  expect_matches_brute_force(lo, hi, 0.2, 0.2, x);
+}
+
+TEST(SpatialHash, SameResultWithOneAndTwoThreads) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const auto x = random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), 8);
+  const int saved = omp_get_max_threads();
+  NeighbourList lists[2];
+  std::vector<Index> orders[2];
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    SpatialHash hash;
+    hash.configure(lo, hi, 0.05);
+    hash.build(x);
+    orders[t] = hash.sorted_indices();
+    build_neighbour_list(hash, x, 0.05, lists[t]);
+  }
+  omp_set_num_threads(saved);
+  EXPECT_EQ(orders[0], orders[1]);
+  EXPECT_EQ(lists[0].offset, lists[1].offset);
+  EXPECT_EQ(lists[0].index, lists[1].index);
+  EXPECT_EQ(lists[0].distance, lists[1].distance);
+  EXPECT_GT(lists[0].index.size(), 20000u);
+}
+
+TEST(SpatialHash, QueryAabbIsASupersetFromOverlappingCellsOnly) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const auto x = random_points(4000, Vec3::Constant(-0.3), Vec3::Constant(1.3), 9);
+  SpatialHash hash;
+  hash.configure(lo, hi, 0.1);
+  hash.build(x);
+  std::mt19937_64 rng(10);
+  std::uniform_real_distribution<Real> u(-0.5, 1.5);
+  for (int trial = 0; trial < 50; ++trial) {
+    Vec3 a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
+    const Vec3 box_lo = a.cwiseMin(b), box_hi = a.cwiseMax(b);
+    std::vector<Index> out = {-1};  // appends, keeps what was there
+    hash.query_aabb(box_lo, box_hi, out);
+    ASSERT_EQ(out.front(), -1);
+    out.erase(out.begin());
+    const auto c0 = hash.cell_coords(box_lo), c1 = hash.cell_coords(box_hi);
+    std::vector<Index> inside_cells;  // every particle of the overlapped cells, in hash order
+    for (Index i : hash.sorted_indices()) {
+      const auto c = hash.cell_coords(x[i]);
+      bool in = true;
+      for (int k = 0; k < 3; ++k) in = in && c[k] >= c0[k] && c[k] <= c1[k];
+      if (in) inside_cells.push_back(i);
+    }
+    EXPECT_EQ(out, inside_cells);
+    // Geometric check, independent of cell_coords(lo/hi): the cell of each returned particle
+    // (border cells reach to infinity, as clamping makes them) touches the box.
+    const Real inf = std::numeric_limits<Real>::infinity();
+    for (Index i : out) {
+      const auto c = hash.cell_coords(x[i]);
+      for (int k = 0; k < 3; ++k) {
+        const Real cell_lo = c[k] == 0 ? -inf : lo[k] + c[k] * 0.1;
+        const Real cell_hi = c[k] == hash.dims()[k] - 1 ? inf : lo[k] + (c[k] + 1) * 0.1;
+        // 1e-7: the cells are 1e-8 wider than 0.1 (see the header), which shifts border 10 by 1e-8
+        EXPECT_TRUE(cell_lo <= box_hi[k] + 1e-7 && cell_hi >= box_lo[k] - 1e-7) << "particle " << i;
+      }
+    }
+    std::vector<Index> sorted_out(out);
+    std::sort(sorted_out.begin(), sorted_out.end());
+    for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
+      const bool in_box = (x[i].array() >= box_lo.array()).all() && (x[i].array() <= box_hi.array()).all();
+      if (in_box) {
+        EXPECT_TRUE(std::binary_search(sorted_out.begin(), sorted_out.end(), i));
+      }
+    }
+  }
+  std::vector<Index> out;
+  hash.query_aabb(Vec3(0.5, 0.5, 0.5), Vec3(0.4, 0.6, 0.6), out);  // lo > hi: empty box
+  EXPECT_TRUE(out.empty());
+}
+
+TEST(SpatialHash, NeighbourListRejectsMismatchedInput) {
+  const auto x = random_points(100, Vec3::Zero(), Vec3::Ones(), 11);
+  SpatialHash hash;
+  hash.configure(Vec3::Zero(), Vec3::Ones(), 0.1);
+  hash.build(x);
+  NeighbourList list;
+  EXPECT_THROW(build_neighbour_list(hash, x, 0.1000001, list), std::invalid_argument);  // radius > cell
+  EXPECT_NO_THROW(build_neighbour_list(hash, x, std::nextafter(0.1, 1.0), list));  // an ulp over is fine
+  EXPECT_EQ(list.offset.size(), x.size() + 1);
+  const std::vector<Vec3> fewer(x.begin(), x.begin() + 50);
+  EXPECT_THROW(build_neighbour_list(hash, fewer, 0.1, list), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sph
