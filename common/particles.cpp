@@ -47,6 +47,37 @@ std::vector<Index> ParticleSet::compact(const std::vector<std::uint8_t>& keep) {
   return old_to_new;
 }
 
+namespace {
+template <class T>
+void permute_array(std::vector<T>& a, const std::vector<Index>& new_to_old, std::vector<T>& scratch) {
+  const Index n = static_cast<Index>(new_to_old.size());
+  scratch.resize(n);
+#pragma omp parallel for schedule(static) if (n > 4096)
+  for (Index k = 0; k < n; ++k) scratch[k] = a[new_to_old[k]];
+  a.swap(scratch);
+}
+}  // namespace
+
+void ParticleSet::permute(const std::vector<Index>& new_to_old) {
+  if (new_to_old.size() != size()) throw std::invalid_argument("ParticleSet::permute: wrong size");
+  std::vector<Vec3> v3;
+  permute_array(position, new_to_old, v3);
+  permute_array(velocity, new_to_old, v3);
+  permute_array(velocity_eval, new_to_old, v3);
+  permute_array(acceleration, new_to_old, v3);
+  std::vector<Real> r;
+  permute_array(mass, new_to_old, r);
+  permute_array(density, new_to_old, r);
+  permute_array(pressure, new_to_old, r);
+  for (auto& [name, values] : attributes) permute_array(values, new_to_old, r);
+  std::vector<std::int32_t> m;
+  permute_array(material, new_to_old, m);
+  std::vector<ParticleId> ids;
+  permute_array(id, new_to_old, ids);
+  std::vector<std::uint8_t> f;
+  permute_array(flags, new_to_old, f);
+}
+
 void ParticleSet::reserve(std::size_t n) {
   position.reserve(n);
   velocity.reserve(n);

@@ -45,6 +45,10 @@ struct ParticleSet {
   // (-1 for removed ones) so modules holding per-particle data can follow.
   std::vector<Index> compact(const std::vector<std::uint8_t>& keep);
 
+  // Reorders the particles: new particle k is old particle new_to_old[k] (a permutation of
+  // 0..size()-1), in every array and attribute; ids travel with their particles.
+  void permute(const std::vector<Index>& new_to_old);
+
   void reserve(std::size_t n);
 };
 

@@ -258,7 +258,10 @@ Ptr domain_schema() {
                typed("max", FieldType::Vec3, nullptr, "scene", "upper corner of the box"),
                non_negative("wall_stiffness", 20000.0, "1/s^2", "wall penalty acceleration per metre of penetration"),
                non_negative("wall_damping", 256.0, "1/s", "wall damping"),
-               number("floor_slope", 0.0, "", "floor z = min.z + slope (x - min.x) (FLUIDS tumbler)"), motion});
+               number("floor_slope", 0.0, "", "floor z = min.z + slope (x - min.x) (FLUIDS tumbler)"), motion,
+               FieldSpec{.name = "mirror", .type = FieldType::Boolean, .default_value = true,
+                         .description = "mirror boundary: particles near a wall also sum over their neighbours' "
+                                        "mirror images (full kernel support at walls)"}});
 }
 
 Ptr body_schema() {
@@ -281,6 +284,8 @@ Ptr emitter_schema() {
                spread, positive("rate", nullptr, "1/s", "particles per second"),
                non_negative("speed", nullptr, "m/s", "emission speed"),
                positive("spacing", nullptr, "scene", "particle spacing: sets the mass of emitted particles"),
+               non_negative("radius", 0.0, "scene",
+                            "particles leave from a disk of this radius across the direction (0: one spacing)"),
                non_negative("start", 0.0, "s", "emission starts"),
                opt(non_negative("stop", nullptr, "s", "emission stops (default: never)"))});
 }
@@ -408,6 +413,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     d.wall_stiffness = v["wall_stiffness"].get<double>();
     d.wall_damping = v["wall_damping"].get<double>();
     d.floor_slope = v["floor_slope"].get<double>();
+    d.mirror = v["mirror"].get<bool>();
     if (v.contains("wall_motion")) {
       const json& w = v["wall_motion"];
       WallMotion m;
@@ -594,6 +600,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     e.rate = v["rate"].get<double>();
     e.speed = v["speed"].get<double>();
     e.spacing = v["spacing"].get<double>();
+    e.radius = v["radius"].get<double>();
     e.start = v["start"].get<double>();
     if (v.contains("stop")) {
       e.stop = v["stop"].get<double>();

@@ -1,6 +1,12 @@
 // Uniform-grid spatial hash (counting sort) and the neighbour lists built from it.
 #include "common/spatial_hash.h"
 
+#include <omp.h>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -84,6 +90,11 @@ void SpatialHash::build(const std::vector<Vec3>& positions) {
   cell_start_[0] = 0;
 }
 
+void SpatialHash::renumber_to_sorted_order() {
+  const Index n = static_cast<Index>(sorted_.size());
+  for (Index k = 0; k < n; ++k) sorted_[k] = k;
+}
+
 void SpatialHash::query_aabb(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const {
   for (int a = 0; a < 3; ++a)
     if (lo[a] > hi[a]) return;  // empty box (a NaN bound fails this test and is clamped below)
@@ -107,46 +118,123 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   const Index n = static_cast<Index>(positions.size());
   const Real radius2 = radius * radius;
 
-  // Particles are visited in hash order, and their positions gathered into that order once
-  // (one allocation per call), so that the candidates of a row of cells are contiguous in
-  // memory. Each particle writes only its own slots, so the thread count cannot change the
-  // result.
-  std::vector<Vec3> x(n);
-#pragma omp parallel for schedule(static)
-  for (Index k = 0; k < n; ++k) x[k] = positions[order[k]];
+  // Positions gathered into hash order once, one array per coordinate, so that the
+  // candidates of a row of cells are contiguous in memory and their distances vectorise.
+  auto& [gx, gy, gz] = out.gathered_;
+  gx.resize(n);
+  gy.resize(n);
+  gz.resize(n);
+  out.offset.resize(static_cast<std::size_t>(n) + 1);
+  out.offset[0] = 0;
+  bool too_many = false;
+  constexpr Index kChunk = 1024;
+  const Index chunks = (n + kChunk - 1) / kChunk;
+  if (out.blocks_.size() < static_cast<std::size_t>(chunks)) out.blocks_.resize(chunks);
 
-  out.offset.assign(static_cast<std::size_t>(n) + 1, 0);
-#pragma omp parallel for schedule(static)
-  for (Index k = 0; k < n; ++k) {
-    const Vec3 xi = x[k];
-    std::uint32_t count = 0;
-    hash.for_each_candidate_slot(xi, [&](int s) { count += (s != k) & ((xi - x[s]).squaredNorm() < radius2); });
-    out.offset[order[k] + 1] = count;
-  }
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (Index k = 0; k < n; ++k) {
+      const Vec3& p = positions[order[k]];
+      gx[k] = p.x();
+      gy[k] = p.y();
+      gz[k] = p.z();
+    }
 
-  std::uint64_t total = 0;
-  for (Index i = 0; i < n; ++i) {
-    total += out.offset[i + 1];
-    if (total > std::numeric_limits<std::uint32_t>::max())
-      throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
-    out.offset[i + 1] = static_cast<std::uint32_t>(total);
-  }
-  out.index.resize(total);
-  out.distance.resize(total);
-
-#pragma omp parallel for schedule(static)
-  for (Index k = 0; k < n; ++k) {
-    const Vec3 xi = x[k];
-    Index* index = out.index.data() + out.offset[order[k]];
-    Real* distance = out.distance.data() + out.offset[order[k]];
-    hash.for_each_candidate_slot(xi, [&](int s) {
-      const Real d2 = (xi - x[s]).squaredNorm();
-      if (s != k && d2 < radius2) {
-        *index++ = order[s];
-        *distance++ = std::sqrt(d2);
+    // Rows of the particles of one chunk [begin, end) (in index order) go to the chunk's own
+    // buffer; chunks are handed out dynamically (balance) and concatenated in chunk order.
+    // offset[i + 1] first holds the row's end within its chunk's buffer.
+#pragma omp for schedule(dynamic)
+    for (Index chunk = 0; chunk < chunks; ++chunk) {
+      NeighbourList::Block& block = out.blocks_[chunk];
+      const Index begin = chunk * kChunk, end = std::min<Index>(n, begin + kChunk);
+      std::size_t used = 0;
+      std::array<std::array<int, 2>, 9> rows;
+      for (Index i = begin; i < end; ++i) {
+        const Real xi = positions[i].x(), yi = positions[i].y(), zi = positions[i].z();
+        const int row_count = hash.candidate_rows(positions[i], rows);
+        std::size_t candidates = 0;
+        for (int r = 0; r < row_count; ++r) candidates += rows[r][1] - rows[r][0];
+        if (block.index.size() < used + candidates) {
+          const std::size_t grown = std::max<std::size_t>(2 * block.index.size(), used + candidates + 1024);
+          block.index.resize(grown);
+          block.distance.resize(grown);
+        }
+        // d2 is summed as Eigen's squaredNorm() does, ((dx^2 + dy^2) + dz^2), so distances are
+        // exactly |x_i - x_j|; the AVX2 path does the same operations four candidates at a time.
+        Index* index = block.index.data() + used;
+        Real* d2s = block.distance.data() + used;
+        std::size_t count = 0;
+        for (int r = 0; r < row_count; ++r) {
+          int s = rows[r][0];
+          const int last = rows[r][1];
+#if defined(__AVX2__)
+          const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
+          const __m256d vr2 = _mm256_set1_pd(radius2);
+          for (; s + 4 <= last; s += 4) {
+            const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(&gx[s]));
+            const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(&gy[s]));
+            const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(&gz[s]));
+            const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                             _mm256_mul_pd(dz, dz));
+            int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ));
+            if (!mask) continue;
+            alignas(32) double lane[4];
+            _mm256_store_pd(lane, d2);
+            while (mask) {
+              const int b = __builtin_ctz(static_cast<unsigned>(mask));
+              mask &= mask - 1;
+              const Index j = order[s + b];
+              index[count] = j;
+              d2s[count] = lane[b];
+              count += static_cast<std::size_t>(j != i);
+            }
+          }
+#endif
+          for (; s < last; ++s) {
+            const Real dx = xi - gx[s], dy = yi - gy[s], dz = zi - gz[s];
+            const Real d2 = dx * dx + dy * dy + dz * dz;
+            const Index j = order[s];
+            index[count] = j;
+            d2s[count] = d2;
+            count += static_cast<std::size_t>((d2 < radius2) & (j != i));
+          }
+        }
+        // Correctly rounded square roots, vectorised by Eigen (std::sqrt's errno keeps GCC scalar).
+        Eigen::Map<Eigen::ArrayXd> root(d2s, static_cast<Eigen::Index>(count));
+        root = root.sqrt();
+        used += count;
+        out.offset[i + 1] = static_cast<std::uint32_t>(used);
       }
-    });
+      block.used = used;
+    }  // (implicit barrier)
+#pragma omp single
+    {
+      std::uint64_t total = 0;
+      for (Index chunk = 0; chunk < chunks; ++chunk) {
+        out.blocks_[chunk].base = total;
+        total += out.blocks_[chunk].used;
+      }
+      if (total > std::numeric_limits<std::uint32_t>::max()) {
+        too_many = true;
+      } else {
+        out.index.resize(total);
+        out.distance.resize(total);
+      }
+    }  // (implicit barrier)
+    if (!too_many) {
+#pragma omp for schedule(dynamic)
+      for (Index chunk = 0; chunk < chunks; ++chunk) {
+        const NeighbourList::Block& block = out.blocks_[chunk];
+        const std::uint32_t base = static_cast<std::uint32_t>(block.base);
+        const Index begin = chunk * kChunk, end = std::min<Index>(n, begin + kChunk);
+        for (Index i = begin; i < end; ++i) out.offset[i + 1] += base;
+        std::copy_n(block.index.begin(), block.used, out.index.begin() + base);
+        std::copy_n(block.distance.begin(), block.used, out.distance.begin() + base);
+      }
+    }
   }
+  if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
 }
 
 }  // namespace sph

@@ -30,6 +30,11 @@ class SpatialHash {
   // Counting sort of all positions into cells.
   void build(const std::vector<Vec3>& positions);
 
+  // After the caller has reordered its particles into sorted_indices() order (new particle k
+  // is old particle sorted_indices()[k]), renumbers the hash to match without a rebuild:
+  // cells keep their particles, and sorted_indices() becomes 0, 1, 2, ...
+  void renumber_to_sorted_order();
+
   std::array<int, 3> cell_coords(const Vec3& p) const;  // clamped into the grid
   int cell_index(const std::array<int, 3>& c) const { return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0]; }
 
@@ -54,6 +59,20 @@ class SpatialHash {
         const int first = cell_index({x0, y, z}), last = cell_index({x1, y, z});
         for (int k = cell_start_[first]; k < cell_start_[last + 1]; ++k) f(k);
       }
+  }
+
+  // The same walk as ranges: writes the [first, last) slot ranges of the (up to 9) rows of
+  // cells around p to `rows`, in the deterministic order above, and returns their number.
+  int candidate_rows(const Vec3& p, std::array<std::array<int, 2>, 9>& rows) const {
+    const auto c = cell_coords(p);
+    const int z0 = std::max(c[2] - 1, 0), z1 = std::min(c[2] + 1, dims_[2] - 1);
+    const int y0 = std::max(c[1] - 1, 0), y1 = std::min(c[1] + 1, dims_[1] - 1);
+    const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, dims_[0] - 1);
+    int count = 0;
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y)
+        rows[count++] = {cell_start_[cell_index({x0, y, z})], cell_start_[cell_index({x1, y, z}) + 1]};
+    return count;
   }
 
   // Appends to `out` every particle in the cells that the box [lo, hi] overlaps (a superset
@@ -85,13 +104,27 @@ struct NeighbourList {
   std::vector<Real> distance;  // |x_i - x_j| in scene units, same layout as index
 
   std::size_t count(Index i) const { return offset[i + 1] - offset[i]; }
+
+  // Scratch reused between builds (not part of the result): positions gathered into hash
+  // order (one array per coordinate), and one buffer per chunk of consecutive particles for
+  // their rows (`used` entries of it are filled; `base` is where they go in `index`).
+  struct Block {
+    std::vector<Index> index;
+    std::vector<Real> distance;
+    std::size_t used = 0;
+    std::uint64_t base = 0;
+  };
+  std::array<std::vector<Real>, 3> gathered_;
+  std::vector<Block> blocks_;
 };
 
-// Two passes over the hash (count, prefix sum, fill), parallel over particles with OpenMP;
-// the result is the same whatever the thread count. j is a neighbour of i when j != i and
-// |x_i - x_j|^2 < radius^2 (strictly: coincident particles are neighbours, those exactly
-// `radius` apart are not). `hash` must have been built from `positions`, and radius <=
-// hash.cell_size() (up to 5e-9 relative over is accepted); otherwise std::invalid_argument. Reuses `out`'s storage.
+// One pass over the hash, parallel over particles with OpenMP: the rows of each chunk of
+// consecutive particle indices are filled into the chunk's own buffer, and the buffers are
+// then concatenated in index order, so the result is the same whatever the thread count. j is a
+// neighbour of i when j != i and |x_i - x_j|^2 < radius^2 (strictly: coincident particles
+// are neighbours, those exactly `radius` apart are not). `hash` must have been built from
+// `positions`, and radius <= hash.cell_size() (up to 5e-9 relative over is accepted);
+// otherwise std::invalid_argument. Reuses `out`'s storage.
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out);
 

@@ -35,9 +35,11 @@ class Extension {
   // Step 5: add accelerations to particles().acceleration (after gravity and SPH forces,
   // before walls and colliders).
   virtual void accumulate_forces(System&) {}
-  // Particles were removed (drains): old_to_new[i] is the new index of old particle i, -1
-  // if it is gone. Also called after particles are appended (emitters), with the identity
-  // map over the old particles and the new size in `new_size`.
+  // The particle arrays changed: old_to_new[i] is the new index of old particle i, or -1 if
+  // it is gone (drains). It is a full permutation when the system renumbers particles into
+  // cell order (every few steps, for memory locality): extensions must remap every particle
+  // index they store. After particles are appended (emitters) it is the identity over the
+  // old particles, and `new_size` counts the new ones too.
   virtual void on_particles_changed(const std::vector<Index>& /*old_to_new*/, std::size_t /*new_size*/) {}
 
   virtual void add_statistics(const System&, StatisticsMap&) const {}

@@ -47,6 +47,12 @@ System::System(SystemSetup setup)
     if (materials_[m].takes_part_in_pressure) pressure_active_ = true;
   for (const auto& e : scene_.emitters)
     if (materials_[scene_.material_index(e.material)].takes_part_in_pressure) pressure_active_ = true;
+  all_in_pressure_ = true;
+  uniform_viscosity_ = true;
+  for (const auto& m : materials_) {
+    if (!m.takes_part_in_pressure) all_in_pressure_ = false;
+    if (m.viscosity != materials_.front().viscosity) uniform_viscosity_ = false;
+  }
   update_neighbourhoods();  // so the initial state (frame 0) has its densities and neighbours
   if (pressure_active_) compute_density_pressure();
 }
@@ -56,12 +62,38 @@ void System::update_neighbourhoods() {
   build_neighbour_list(hash_, particles_.position, scene_.solver.smoothing_radius / sim_scale(), neighbours_);
 }
 
+// Every kReorderEvery steps the particles are renumbered in the hash's cell order, so that
+// neighbours are near each other in memory; ids, handles, anchors and extensions follow.
+void System::reorder_particles() {
+  hash_.build(particles_.position);
+  const std::vector<Index> new_to_old = hash_.sorted_indices();
+  const Index n = static_cast<Index>(new_to_old.size());
+  std::vector<Index> old_to_new(n);
+  for (Index k = 0; k < n; ++k) old_to_new[new_to_old[k]] = k;
+  particles_.permute(new_to_old);
+  std::vector<std::int32_t> handle_of(n);
+  std::vector<Vec3> anchor(n);
+  for (Index k = 0; k < n; ++k) {
+    handle_of[k] = handle_of_[new_to_old[k]];
+    anchor[k] = anchor_[new_to_old[k]];
+  }
+  handle_of_.swap(handle_of);
+  anchor_.swap(anchor);
+  hash_.renumber_to_sorted_order();
+  for (auto& e : extensions_) e->on_particles_changed(old_to_new, particles_.size());
+}
+
 void System::add_extension(std::unique_ptr<Extension> extension) { extensions_.push_back(std::move(extension)); }
 
 void System::step() {
   const auto t0 = Clock::now();
-  // 1. Spatial hash and neighbour lists, all particles.
-  update_neighbourhoods();
+  // 1. Spatial hash and neighbour lists, all particles (renumbered by cell now and then).
+  if (steps_ % kReorderEvery == 0) {
+    reorder_particles();
+    build_neighbour_list(hash_, particles_.position, scene_.solver.smoothing_radius / sim_scale(), neighbours_);
+  } else {
+    update_neighbourhoods();
+  }
   const auto t1 = Clock::now();
   times_.hash += std::chrono::duration<double>(t1 - t0).count();
 
@@ -109,34 +141,57 @@ int System::walls_near(Index i, std::array<WallPlane, 6>& near) const {
 }
 
 void System::compute_density_pressure() {
+  wall_planes_ = walls_.planes(time_);
+  if (all_in_pressure_)
+    density_pressure_pass<true>();
+  else
+    density_pressure_pass<false>();
+}
+
+// Mirror images of neighbour j across a wall with i at distance d_i from it can be within h
+// only if d_i + d_j < h (the image's offset along the normal is d_i + d_j). The bound has
+// slack, so it skips only images the exact test would reject too: results are unchanged.
+namespace {
+constexpr Real kImageBoundSlack = 1 + 1e-9;
+}
+
+template <bool kAllInPressure>
+void System::density_pressure_pass() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
   const Real scale = sim_scale(), h2 = smoothing_radius() * smoothing_radius();
+  const Real image_bound = smoothing_radius() / scale * kImageBoundSlack;
   const Real self_w = poly6_.value_r2(0);
-  wall_planes_ = walls_.planes(time_);
-#pragma omp parallel for schedule(static)
+  const Poly6Kernel poly6 = poly6_;
+  const std::uint32_t* offset = neighbours_.offset.data();
+  const Index* index = neighbours_.index.data();
+  const Real* distance = neighbours_.distance.data();
+  auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
+#pragma omp parallel for schedule(dynamic, 256)  // each particle writes only its own slots
   for (Index i = 0; i < n; ++i) {
     const MaterialInfo& mi = materials_[p.material[i]];
-    if (!mi.takes_part_in_pressure) continue;
+    if (!kAllInPressure && !mi.takes_part_in_pressure) continue;
     // rho_i = sum_j m_j W_poly6(r_ij), self term included (FLUIDS v.2 leaves it out).
     Real rho = p.mass[i] * self_w;
-    for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
-      const Index j = neighbours_.index[k];
-      if (!materials_[p.material[j]].takes_part_in_pressure) continue;
-      const Real r = neighbours_.distance[k] * scale;
-      rho += p.mass[j] * poly6_.value_r2(r * r);
+    for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+      const Index j = index[k];
+      if (!in_pressure(j)) continue;
+      const Real r = distance[k] * scale;
+      rho += p.mass[j] * poly6.value_r2(r * r);
     }
     std::array<WallPlane, 6> near;
     const int walls = walls_near(i, near);
     for (int w = 0; w < walls; ++w) {
       const Vec3& xi = p.position[i];
+      const Real di = near[w].distance(xi);
       const Real r2_self = (xi - near[w].mirror(xi)).squaredNorm() * scale * scale;
-      if (r2_self < h2) rho += p.mass[i] * poly6_.value_r2(r2_self);
-      for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
-        const Index j = neighbours_.index[k];
-        if (!materials_[p.material[j]].takes_part_in_pressure) continue;
+      if (r2_self < h2) rho += p.mass[i] * poly6.value_r2(r2_self);
+      for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+        const Index j = index[k];
+        if (!in_pressure(j)) continue;
+        if (di + near[w].distance(p.position[j]) >= image_bound) continue;
         const Real r2 = (xi - near[w].mirror(p.position[j])).squaredNorm() * scale * scale;
-        if (r2 < h2) rho += p.mass[j] * poly6_.value_r2(r2);
+        if (r2 < h2) rho += p.mass[j] * poly6.value_r2(r2);
       }
     }
     p.density[i] = rho;
@@ -147,43 +202,77 @@ void System::compute_density_pressure() {
 }
 
 void System::compute_forces() {
+  if (pressure_active_ && all_in_pressure_)
+    force_pass<true>();
+  else
+    force_pass<false>();
+  ParticleSet& p = particles_;
+  for (auto& e : extensions_) e->accumulate_forces(*this);
+  walls_.apply(p, time_);
+  colliders_.apply(p, dt());
+}
+
+template <bool kAllInPressure>
+void System::force_pass() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
   const Real scale = sim_scale(), h = smoothing_radius();
+  const Real image_bound = h / scale * kImageBoundSlack;
   const Vec3 g = scene_.solver.gravity;
   const Real limit = scene_.solver.acceleration_limit;
   const auto& pg = scene_.solver.point_gravity;
-#pragma omp parallel for schedule(static)
+  const SpikyKernel spiky = spiky_;
+  const ViscosityKernel viscosity = viscosity_;
+  const std::uint32_t* offset = neighbours_.offset.data();
+  const Index* index = neighbours_.index.data();
+  const Real* distance = neighbours_.distance.data();
+  auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
+#pragma omp parallel for schedule(dynamic, 256)  // each particle writes only its own slots
   for (Index i = 0; i < n; ++i) {
     Vec3 a_sph = Vec3::Zero();
     const MaterialInfo& mi = materials_[p.material[i]];
-    if (pressure_active_ && mi.takes_part_in_pressure) {
+    if (pressure_active_ && (kAllInPressure || mi.takes_part_in_pressure)) {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
-      // a_i += m_j [-(p_i + p_j)/2 grad W_spiky + mu lap W_visc (v_j - v_i)] / (rho_i rho_j)
-      // (FLUIDS v.2 / Muller 2003 eqs. 10 and 14, symmetrised); mu is the pair's mean.
-      auto pair_term = [&](Index j, const Vec3& xj, const Vec3& vj) {
+      const Real pi = p.pressure[i], rhoi = p.density[i];
+      // a_i += m_j [-(p_i + p_j) grad W_spiky + mu lap W_visc (v_j - v_i)] / (rho_i rho_j)
+      // (Muller 2003 eqs. 10 and 14; mu is the pair's mean). Muller and FLUIDS v.2 halve the
+      // pressure term, which makes a linear pressure field push with half its gradient (a
+      // column then needs twice rho g d to stand); without the 1/2 the sum gives grad p / rho.
+      // r is the pair's distance in metres, rij = (x_i - x_j) in metres.
+      auto add_pair = [&](Index j, const Vec3& rij, Real r, const Vec3& vj) {
+        Vec3 term = (-(pi + p.pressure[j])) * spiky.gradient(rij, r);
+        // One viscosity for every material: the pair's mean is that value (same bits).
+        const Real mu = uniform_viscosity_ ? 0.5 * (mi.viscosity + mi.viscosity)
+                                           : 0.5 * (mi.viscosity + materials_[p.material[j]].viscosity);
+        if (mu > 0) term += (mu * viscosity.laplacian(r)) * (vj - vi);
+        a_sph += term * (p.mass[j] / (rhoi * p.density[j]));
+      };
+      // Ordinary neighbours: the list has their distance already.
+      for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+        const Index j = index[k];
+        if (!in_pressure(j)) continue;
+        const Real r = distance[k] * scale;
+        if (r >= h) continue;
+        add_pair(j, (xi - p.position[j]) * scale, r, p.velocity_eval[j]);
+      }
+      // Mirror images (of i itself and of its neighbours) across the walls within h.
+      auto add_image = [&](Index j, const Vec3& xj, const Vec3& vj) {
         const Vec3 rij = (xi - xj) * scale;
         const Real r = rij.norm();
         if (r >= h) return;
-        const MaterialInfo& mj = materials_[p.material[j]];
-        Vec3 term = (-0.5 * (p.pressure[i] + p.pressure[j])) * spiky_.gradient(rij, r);
-        const Real mu = 0.5 * (mi.viscosity + mj.viscosity);
-        if (mu > 0) term += (mu * viscosity_.laplacian(r)) * (vj - vi);
-        a_sph += term * (p.mass[j] / (p.density[i] * p.density[j]));
+        add_pair(j, rij, r, vj);
       };
-      for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
-        const Index j = neighbours_.index[k];
-        if (materials_[p.material[j]].takes_part_in_pressure) pair_term(j, p.position[j], p.velocity_eval[j]);
-      }
       std::array<WallPlane, 6> near;
       const int walls = walls_near(i, near);
       for (int w = 0; w < walls; ++w) {
-        pair_term(i, near[w].mirror(xi), near[w].mirror_velocity(vi));
-        for (std::uint32_t k = neighbours_.offset[i]; k < neighbours_.offset[i + 1]; ++k) {
-          const Index j = neighbours_.index[k];
-          if (materials_[p.material[j]].takes_part_in_pressure)
-            pair_term(j, near[w].mirror(p.position[j]), near[w].mirror_velocity(p.velocity_eval[j]));
+        const Real di = near[w].distance(xi);
+        add_image(i, near[w].mirror(xi), near[w].mirror_velocity(vi));
+        for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+          const Index j = index[k];
+          if (!in_pressure(j)) continue;
+          if (di + near[w].distance(p.position[j]) >= image_bound) continue;
+          add_image(j, near[w].mirror(p.position[j]), near[w].mirror_velocity(p.velocity_eval[j]));
         }
       }
       // The FLUIDS "speed limit" caps this SPH acceleration, not the velocity.
@@ -200,9 +289,6 @@ void System::compute_forces() {
     }
     p.acceleration[i] = a;
   }
-  for (auto& e : extensions_) e->accumulate_forces(*this);
-  walls_.apply(p, time_);
-  colliders_.apply(p, dt());
 }
 
 void System::integrate() {

@@ -66,9 +66,14 @@ class System {
 
  private:
   void update_neighbourhoods();
+  void reorder_particles();
   int walls_near(Index i, std::array<WallPlane, 6>& near) const;
   void compute_density_pressure();
+  template <bool kAllInPressure>
+  void density_pressure_pass();
   void compute_forces();
+  template <bool kAllInPressure>
+  void force_pass();
   void integrate();
   void emit();
   void drain();
@@ -94,6 +99,10 @@ class System {
   std::vector<std::unique_ptr<Extension>> extensions_;
 
   bool pressure_active_ = false;  // some material takes part in SPH pressure
+  bool all_in_pressure_ = false;  // every material takes part (no per-neighbour material test)
+  bool uniform_viscosity_ = false;  // every material has the same viscosity
+  // Particles are renumbered in cell order every this many steps (memory locality).
+  static constexpr long kReorderEvery = 20;
   Real time_ = 0;
   long steps_ = 0;
   long emitted_ = 0, drained_ = 0;

@@ -2,7 +2,8 @@ include(GoogleTest)
 # One test executable per layer: every *.cpp in tests/<folder>/ belongs to it. Tests that take
 # long live in tests/<folder>/long/, a second executable labelled `long` that `make test`
 # leaves out (`make test-all` runs it).
-function(sph_add_test_executable target label_list glob)
+# One label per executable (gtest_discover_tests cannot pass a list): the folder, or `long`.
+function(sph_add_test_executable target label glob)
   file(GLOB sources CONFIGURE_DEPENDS ${glob})
   if(NOT sources)
     return()
@@ -14,12 +15,15 @@ function(sph_add_test_executable target label_list glob)
     target_compile_definitions(${target} PRIVATE SPH_BINARY="$<TARGET_FILE:sph>")
     add_dependencies(${target} sph)
   endif()
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label_list}")
+  # Passive OpenMP waiting: ctest runs two tests at once on two cores, and spinning threads
+  # of one test would starve the other (up to 100x slower steps).
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=passive)
 endfunction()
 
 function(sph_add_test_folder folder)
-  sph_add_test_executable(sph_tests_${folder} "${folder}" ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp ${ARGN})
-  sph_add_test_executable(sph_tests_${folder}_long "${folder};long" ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/long/*.cpp ${ARGN})
+  sph_add_test_executable(sph_tests_${folder} ${folder} ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp ${ARGN})
+  sph_add_test_executable(sph_tests_${folder}_long long ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/long/*.cpp ${ARGN})
 endfunction()
 
 sph_add_test_folder(common sph_common)

@@ -50,16 +50,24 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
   setup.scene = scene;
   for (const auto& m : scene.materials) setup.materials.push_back(material_info(m));
 
-  // Check the budget before allocating anything.
-  std::uint64_t planned = 0;
-  for (std::size_t b = 0; b < scene.bodies.size(); ++b)
-    if (scene.bodies[b].shape) planned += lattice_upper_bound(*scene.bodies[b].shape, scene.bodies[b].spacing);
-  if (planned > budget) {
-    std::ostringstream msg;
-    msg << "bodies: the scene would create up to " << planned << " particles, more than the limit of " << budget
-        << " (--max-particles); check the spacings";
-    throw InputError(scene.source_path, msg.str());
+  // Check the budget before allocating anything, with the bounding-box bound on each body's
+  // count (at most a few times the exact count for compact shapes); the exact total is
+  // checked after filling. Name the body that contributes most.
+  std::uint64_t planned = 0, largest = 0;
+  std::size_t largest_body = 0;
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
+    if (!scene.bodies[b].shape) continue;
+    const std::uint64_t n = lattice_upper_bound(*scene.bodies[b].shape, scene.bodies[b].spacing);
+    planned = n > UINT64_MAX - planned ? UINT64_MAX : planned + n;
+    if (n >= largest) largest = n, largest_body = b;
   }
+  const auto refuse = [&](std::uint64_t count, const char* how) {
+    std::ostringstream msg;
+    msg << "bodies." << largest_body << ".spacing: the scene would create " << how << count
+        << " particles, more than the limit of " << budget << " (--max-particles); is the spacing a typo?";
+    throw InputError(scene.source_path, msg.str());
+  };
+  if (planned / 8 > budget) refuse(planned, "up to ");
 
   ParticleSet& p = setup.particles;
   std::vector<Real> spacing_of;  // per particle: the spacing its mass is calibrated for
@@ -75,7 +83,12 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
         spacing_of.push_back(body.spacing);
       }
     } else {
-      const io::ParticleFileData data = io::read_particle_file(body.particle_file);
+      io::ParticleFileData data;
+      try {
+        data = io::read_particle_file(body.particle_file);
+      } catch (const InputError& e) {
+        throw InputError(scene.source_path, path + ".particle_file: " + e.what());
+      }
       if (p.size() + data.positions.size() > budget)
         throw InputError(body.particle_file, "holds " + std::to_string(data.positions.size()) +
                                                  " particles, more than the limit of " + std::to_string(budget));
@@ -102,6 +115,8 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
         for (std::size_t k = 0; k < values.size(); ++k) p.attributes[name][first + k] = values[k];
     }
   }
+
+  if (p.size() > budget) refuse(p.size(), "");
 
   // Regions reassign materials, in scene order; later regions win.
   for (const auto& region : scene.regions) {

@@ -21,13 +21,15 @@ int main(int argc, char** argv) {
   auto* run_cmd = app.add_subcommand("run", "run a scene and write its outputs");
   run_cmd->add_option("scene", scene, "scene file (JSON)")->required();
   run_cmd->add_option("--out", run.out_dir, "output folder (default out/<scene name>)");
-  auto* steps_opt = run_cmd->add_option("--steps", steps, "number of steps (overrides the scene)");
-  run_cmd->add_option("--duration", duration, "simulated seconds (overrides the scene)")->excludes(steps_opt);
-  run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)");
+  auto* steps_opt = run_cmd->add_option("--steps", steps, "number of steps (overrides the scene)")->check(CLI::NonNegativeNumber);
+  auto* duration_opt = run_cmd->add_option("--duration", duration, "simulated seconds (overrides the scene)")
+                           ->excludes(steps_opt)
+                           ->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
   run_cmd->add_option("--set", sets, "override a scene value: dotted.path=JSON (repeatable)");
   run_cmd->add_option("--format", run.format, "frame format: vtp, ply or both");
-  run_cmd->add_option("--every", run.every, "steps between output frames");
-  run_cmd->add_option("--seed", seed, "random seed (solver.seed)");
+  run_cmd->add_option("--every", run.every, "steps between output frames")->check(CLI::PositiveNumber);
+  auto* seed_opt = run_cmd->add_option("--seed", seed, "random seed (solver.seed)")->check(CLI::NonNegativeNumber);
   run_cmd->add_option("--max-particles", run.max_particles, "refuse scenes with more particles (default: from free memory)");
   run_cmd->add_flag("--force", run.force, "clear a non-empty output folder");
   bool quiet = false;
@@ -57,9 +59,9 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (*run_cmd) {
-    if (steps >= 0) run.steps = steps;
-    if (duration >= 0) run.duration = duration;
-    if (seed >= 0) sets.push_back("solver.seed=" + std::to_string(seed));
+    if (steps_opt->count()) run.steps = steps;
+    if (duration_opt->count()) run.duration = duration;
+    if (seed_opt->count()) sets.push_back("solver.seed=" + std::to_string(seed));
     run.progress = !quiet;
     return sph::run_command(scene, sets, run);
   }

@@ -1,0 +1,71 @@
+// Determinism (DESIGN.md, "Conventions"): the same scene gives bitwise-identical frames with
+// 1 and 2 threads and from run to run, checked with `sph diff` (tolerance 0: bitwise).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "cli_helpers.h"
+
+namespace sph::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The 2-thread runs use OpenMP's passive wait policy (unless the caller chose one): on a busy
+// 2-core machine, threads spinning at a barrier steal the core from the thread they wait for,
+// which made a 0.1 s run take 10 s. The policy changes timing only, never results.
+const bool kPassiveWait = (::setenv("OMP_WAIT_POLICY", "PASSIVE", /*overwrite=*/0), true);
+
+// Runs SCENE into DIR/NAME with the given thread count and extra arguments.
+fs::path run_into(const TempDir& dir, const std::string& name, const std::string& scene, int threads,
+                  const std::string& extra) {
+  const fs::path out = dir.path / name;
+  const auto r = run_sph("run " + source_path(scene) + " --out " + out.string() + " --threads " +
+                         std::to_string(threads) + " --quiet " + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  return out;
+}
+
+void expect_bitwise_equal(const fs::path& a, const fs::path& b) {
+  const auto r = run_sph("diff " + a.string() + " " + b.string());
+  EXPECT_EQ(r.exit_code, 0) << "sph diff " << a << " " << b << ":\n" << r.out;
+}
+
+TEST(Determinism, DamBreakIsBitwiseEqualWithOneAndTwoThreadsAndFromRunToRun) {
+  TempDir dir("determinism_dam");
+  const std::string scene = "scenes/fluids/dam_break.json", args = "--steps 100 --every 50";
+  const auto one = run_into(dir, "threads1", scene, 1, args);
+  const auto two = run_into(dir, "threads2", scene, 2, args);
+  const auto again = run_into(dir, "threads2_again", scene, 2, args);
+  ASSERT_TRUE(fs::exists(one / "frames/frame_000002.vtp"));
+  expect_bitwise_equal(one, two);
+  expect_bitwise_equal(two, again);
+  // The final-state hash agrees too.
+  const auto hash = [](const fs::path& run) {
+    const std::string s = read_text(run / "summary.json");
+    const auto at = s.find("\"state_hash\"");
+    return at == std::string::npos ? std::string() : s.substr(at, 40);
+  };
+  EXPECT_FALSE(hash(one).empty());
+  EXPECT_EQ(hash(one), hash(two));
+  EXPECT_EQ(hash(two), hash(again));
+}
+
+// Emitters draw random directions and start points: with the scene's seed they draw the same
+// numbers every run and with any thread count. The drain removes particles (compaction), so
+// this also covers reordering after removal.
+TEST(Determinism, EmitterSceneGivesEqualFramesFromRunToRunAndAcrossThreads) {
+  TempDir dir("determinism_emit");
+  const std::string scene = "tests/scenes/emit_drain.json", args = "--steps 360 --every 40";
+  const auto a = run_into(dir, "a", scene, 1, args);
+  const auto b = run_into(dir, "b", scene, 1, args);
+  const auto two = run_into(dir, "two", scene, 2, args);
+  ASSERT_TRUE(fs::exists(a / "frames/frame_000009.vtp"));
+  expect_bitwise_equal(a, b);
+  expect_bitwise_equal(a, two);
+  // A different seed gives a different stream (the seed is really used).
+  const auto other = run_into(dir, "other_seed", scene, 1, args + " --seed 7");
+  EXPECT_EQ(run_sph("diff " + a.string() + " " + other.string()).exit_code, 4);
+}
+
+}  // namespace
+}  // namespace sph::test

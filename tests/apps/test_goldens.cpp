@@ -1,0 +1,114 @@
+// Regression against the golden records in tests/golden/ (tests/golden/README.md): every scene
+// in scenes/fluids/ runs for the record's step count, and its stats.csv rows (all but the
+// timing column) and final state hash must equal the record bit for bit: numbers are
+// compared as the exact text sph writes (17 significant digits, which round-trips a double).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "cli_helpers.h"
+
+namespace sph::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kHowToRegenerate =
+    "If this change is meant to alter results, regenerate the goldens with\n"
+    "  scripts/regenerate-goldens.sh build/apps/sph\n"
+    "and say in the commit why the results changed (tests/golden/README.md).";
+
+std::vector<std::string> fluid_scenes() {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(source_path("scenes/fluids")))
+    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  std::stringstream s(line);
+  while (std::getline(s, cell, ',')) cells.push_back(cell);
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
+  const auto scenes = fluid_scenes();
+  EXPECT_GE(scenes.size(), 6u);
+  for (const auto& name : scenes)
+    EXPECT_TRUE(fs::exists(source_path("tests/golden/" + name + ".json")))
+        << "scenes/fluids/" << name << ".json has no golden record tests/golden/" << name << ".json.\n"
+        << kHowToRegenerate;
+  for (const auto& e : fs::directory_iterator(source_path("tests/golden"))) {
+    if (e.path().extension() != ".json") continue;
+    EXPECT_TRUE(fs::exists(source_path("scenes/fluids/" + e.path().filename().string())))
+        << "golden " << e.path().filename() << " has no scene in scenes/fluids/ (remove it)";
+  }
+}
+
+class GoldenScene : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
+  const std::string name = GetParam();
+  const fs::path golden_path = source_path("tests/golden/" + name + ".json");
+  if (!fs::exists(golden_path)) GTEST_SKIP() << "no golden (reported by EveryFluidSceneHasAGolden...)";
+  const auto golden = nlohmann::json::parse(read_text(golden_path));
+  const int steps = golden.at("steps").get<int>(), every = golden.at("every").get<int>();
+  const int threads = golden.value("threads", 1);
+
+  TempDir dir("golden_" + name);
+  const auto r = run_sph("run " + source_path("scenes/fluids/" + name + ".json") + " --out " + dir.str() +
+                         " --steps " + std::to_string(steps) + " --every " + std::to_string(every) +
+                         " --threads " + std::to_string(threads) + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+
+  std::ifstream in(dir.path / "stats.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const auto header = split(line);
+  const auto& columns = golden.at("columns");
+  const auto& rows = golden.at("rows");
+  // The header, less ms_step, must be the recorded columns.
+  std::vector<std::size_t> kept;
+  std::vector<std::string> kept_names;
+  for (std::size_t c = 0; c < header.size(); ++c)
+    if (header[c] != "ms_step") kept.push_back(c), kept_names.push_back(header[c]);
+  ASSERT_EQ(kept_names, columns.get<std::vector<std::string>>())
+      << name << ": stats.csv columns differ from the golden record.\n" << kHowToRegenerate;
+
+  std::size_t row = 0, differences = 0;
+  while (std::getline(in, line)) {
+    const auto cells = split(line);
+    ASSERT_LT(row, rows.size()) << name << ": more stats.csv rows than the golden's " << rows.size() << ".\n"
+                                << kHowToRegenerate;
+    ASSERT_EQ(cells.size(), header.size()) << name << ": stats.csv row " << row << " is malformed: " << line;
+    const auto& want = rows[row];
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      const std::string got = cells[kept[k]], expected = want.at(k).get<std::string>();
+      if (got != expected && ++differences <= 20)
+        ADD_FAILURE() << name << ": stats.csv row " << row << " (step " << cells[0] << "), column " << kept_names[k]
+                      << ": got " << got << ", golden " << expected;
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, rows.size()) << name << ": fewer stats.csv rows than the golden's.";
+
+  const auto summary = nlohmann::json::parse(read_text(dir.path / "summary.json"));
+  EXPECT_EQ(summary.at("state_hash").get<std::string>(), golden.at("state_hash").get<std::string>())
+      << name << ": the final particle state (ids, positions, velocities) differs from the golden record.";
+  if (HasFailure())
+    ADD_FAILURE() << name << ": differs from tests/golden/" << name << ".json (" << differences
+                  << " stats cells differ).\n"
+                  << kHowToRegenerate;
+}
+
+INSTANTIATE_TEST_SUITE_P(Goldens, GoldenScene, ::testing::ValuesIn(fluid_scenes()),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+
+}  // namespace
+}  // namespace sph::test
