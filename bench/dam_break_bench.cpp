@@ -1,6 +1,6 @@
 // The FLUIDS dam break at 16,000 and 64,000 fluid particles, on 1 and 2 threads: ms per
-// step (median over the timed steps), ms per simulated second and the phase breakdown
-// (docs/performance.md). `make bench`.
+// step (median over the timed steps, and the mean), ms per simulated second and the phase
+// breakdown (docs/performance.md). `make bench`.
 //
 // The particle counts come from a wider and longer tank, not a finer lattice: spacing 1.25
 // and h = 2.5 scene units (2 spacings, ~30 neighbours) as in scenes/fluids/dam_break.json,
@@ -65,6 +65,15 @@ void BM_DamBreak(benchmark::State& state, int which, int threads) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2] * 1e3;
   };
+  // Means too: the neighbour lists are rebuilt only every few steps (Verlet lists), and the
+  // medians leave those steps out.
+  auto mean_ms = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return v.empty() ? 0.0 : sum / static_cast<double>(v.size()) * 1e3;
+  };
+  state.counters["ms_per_step_mean"] = mean_ms(total);
+  state.counters["hash_ms_mean"] = mean_ms(hash);
   const double step_ms = median_ms(total);
   state.counters["particles"] = static_cast<double>(n);
   state.counters["threads"] = threads;

@@ -115,6 +115,7 @@ struct NeighbourList {
     std::uint64_t base = 0;
   };
   std::array<std::vector<Real>, 3> gathered_;
+  std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
 };
 
@@ -127,5 +128,49 @@ struct NeighbourList {
 // otherwise std::invalid_argument. Reuses `out`'s storage.
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out);
+
+// The entries of `candidates` (a list over the same particles) that are closer than `radius`
+// at `positions`, with their distances |x_i - x_j| (the same bits as build_neighbour_list),
+// each row in the candidates' order. Parallel like build_neighbour_list; the result does not
+// depend on the thread count. std::invalid_argument when the sizes disagree.
+void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Vec3>& positions, Real radius,
+                           NeighbourList& out);
+
+// Verlet (skin) neighbour lists (Verlet 1967): at a rebuild, candidates within radius + skin
+// from the hash; every step, the candidates closer than radius. A pair's distance changes by
+// at most d_i + d_j, the displacements since the rebuild, so while the two largest
+// displacements sum to less than the skin, every pair within radius is a candidate and the
+// filtered lists hold exactly the neighbours a fresh search would find (in another order).
+class SkinNeighbourLists {
+ public:
+  // radius: the neighbour radius; skin >= 0 (0: a rebuild every time). The hash given to
+  // rebuild() needs cells of at least radius + skin (candidate_radius()).
+  void configure(Real radius, Real skin);
+  Real radius() const { return radius_; }
+  Real skin() const { return skin_; }
+  Real candidate_radius() const { return radius_ + skin_; }
+
+  // True when the candidates may miss a neighbour at `positions`: never built, another
+  // particle count, or the two largest displacements since the rebuild summing to the skin
+  // or more (a NaN displacement counts as too large). Serial; largest values do not depend
+  // on the order they are visited in.
+  bool needs_rebuild(const std::vector<Vec3>& positions) const;
+  // New candidates; `hash` must have been built from `positions`.
+  void rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions);
+  // Forgets the candidates (the particle set changed): the next needs_rebuild() is true.
+  void invalidate() { built_ = false; }
+  // The neighbours within radius at `positions` (which needs_rebuild() must have accepted).
+  void neighbours(const std::vector<Vec3>& positions, NeighbourList& out) const;
+
+  const NeighbourList& candidates() const { return candidates_; }
+  long rebuilds() const { return rebuilds_; }
+
+ private:
+  Real radius_ = 0, skin_ = 0;
+  bool built_ = false;
+  long rebuilds_ = 0;
+  NeighbourList candidates_;
+  std::vector<Vec3> built_at_;  // positions at the last rebuild
+};
 
 }  // namespace sph

@@ -46,8 +46,12 @@ class System {
   const ParticleSet& particles() const { return particles_; }
   const Scene& scene() const { return scene_; }
   const std::vector<MaterialInfo>& materials() const { return materials_; }
+  // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()).
   const SpatialHash& hash() const { return hash_; }
+  // This step's neighbours within h (strictly), with distances, at the positions the step
+  // started from; each row in a deterministic order that does not depend on the thread count.
   const NeighbourList& neighbours() const { return neighbours_; }
+  const SkinNeighbourLists& skin_lists() const { return skin_lists_; }
   const std::vector<std::unique_ptr<Extension>>& extensions() const { return extensions_; }
 
   Real dt() const { return scene_.solver.dt; }
@@ -65,7 +69,7 @@ class System {
   const std::vector<std::int32_t>& handle_of() const { return handle_of_; }
 
  private:
-  void update_neighbourhoods();
+  void update_neighbourhoods(bool may_reorder);
   void reorder_particles();
   int walls_near(Index i, std::array<WallPlane, 6>& near) const;
   void compute_density_pressure();
@@ -74,6 +78,8 @@ class System {
   void compute_forces();
   template <bool kAllInPressure>
   void force_pass();
+  void uniform_fluid_density();  // (AVX2 builds)
+  void uniform_fluid_forces();   // (AVX2 builds)
   void integrate();
   void emit();
   void drain();
@@ -89,6 +95,7 @@ class System {
   SplitMix64 rng_;
 
   SpatialHash hash_;
+  SkinNeighbourLists skin_lists_;  // Verlet lists: candidates within h + skin
   NeighbourList neighbours_;
   Poly6Kernel poly6_;
   SpikyKernel spiky_;
@@ -96,13 +103,27 @@ class System {
   BoxWalls walls_;
   std::array<WallPlane, 6> wall_planes_;  // this step's walls (mirror boundary)
   Colliders colliders_;
+  // What the vectorised force loop reads of each neighbour, one cache line per particle.
+  struct alignas(64) ForceInput {
+    Real x, y, z, vx, vy, vz;  // position (scene units), velocity_eval
+    Real pressure, mass_over_density;
+  };
+  std::vector<ForceInput> force_input_;
+  struct alignas(32) DensityInput {
+    Real x, y, z, mass;
+  };
+  std::vector<DensityInput> density_input_;
   std::vector<std::unique_ptr<Extension>> extensions_;
 
   bool pressure_active_ = false;  // some material takes part in SPH pressure
   bool all_in_pressure_ = false;  // every material takes part (no per-neighbour material test)
   bool uniform_viscosity_ = false;  // every material has the same viscosity
-  // Particles are renumbered in cell order every this many steps (memory locality).
+  // Particles are renumbered in cell order (memory locality) at the first rebuild of the
+  // candidate lists at least this many steps after the last renumbering.
   static constexpr long kReorderEvery = 20;
+  // Skin of the neighbour candidates, as a fraction of h (measured: docs/performance.md).
+  static constexpr Real kSkinFraction = 0.25;
+  long last_reorder_ = -1;  // step of the last renumbering (-1: never)
   Real time_ = 0;
   long steps_ = 0;
   long emitted_ = 0, drained_ = 0;

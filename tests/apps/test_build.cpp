@@ -124,3 +124,29 @@ TEST(Build, ParticleBudgetRefusesBeforeAllocating) {
 
 }  // namespace
 }  // namespace sph::test
+
+namespace sph::test {
+namespace {
+
+TEST(Colliders, FallingFluidFlowsAroundASphereWithoutEnteringIt) {
+  auto j = base_scene();
+  j["bodies"][0]["shape"] = {{"type", "box"}, {"min", {0.1, 0.1, 0.25}}, {"max", {0.3, 0.3, 0.35}}};
+  j["colliders"] = nlohmann::json::parse(R"([{"type": "sphere", "center": [0.2, 0.2, 0.12], "radius": 0.06,
+                                              "friction": 0.2, "stiffness": 1000000, "damping": 1000}])");
+  auto s = build_system(parse_scene(j, "t.json", default_material_registry()));
+  const Vec3 centre(0.2, 0.2, 0.12);
+  Real closest = 1;
+  for (int k = 0; k < 400; ++k) {  // 0.2 s: the block falls 0.13 m onto the sphere and splits
+    s->step();
+    for (const auto& x : s->particles().position) closest = std::min(closest, (x - centre).norm());
+  }
+  // The penalty contact acts within 2 particle radii (0.01 m) of the surface; particles may
+  // sink into that shell but never reach the solid.
+  EXPECT_GT(closest, 0.06);
+  Real lowest = 1;
+  for (const auto& x : s->particles().position) lowest = std::min(lowest, x.z());
+  EXPECT_LT(lowest, 0.06) << "the fluid should have flowed past the sphere to the floor";
+}
+
+}  // namespace
+}  // namespace sph::test

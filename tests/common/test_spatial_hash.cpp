@@ -318,5 +318,190 @@ TEST(SpatialHash, NeighbourListRejectsMismatchedInput) {
   EXPECT_THROW(build_neighbour_list(hash, fewer, 0.1, list), std::invalid_argument);
 }
 
+// --- Verlet (skin) lists ---
+
+// Sets (sorted) of the neighbours within `radius`, by brute force, and of a list's rows;
+// the list's distances must be |x_i - x_j| exactly.
+std::vector<std::vector<Index>> brute_force_sets(const std::vector<Vec3>& x, Real radius) {
+  const Index n = static_cast<Index>(x.size());
+  std::vector<std::vector<Index>> result(n);
+  for (Index i = 0; i < n; ++i)
+    for (Index j = 0; j < n; ++j)
+      if (j != i && (x[i] - x[j]).squaredNorm() < radius * radius) result[i].push_back(j);
+  return result;
+}
+
+void expect_same_sets(const NeighbourList& list, const std::vector<Vec3>& x, Real radius) {
+  const auto expected = brute_force_sets(x, radius);
+  ASSERT_EQ(list.offset.size(), x.size() + 1);
+  ASSERT_EQ(list.index.size(), list.offset.back());
+  ASSERT_EQ(list.distance.size(), list.index.size());
+  for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
+    std::vector<Index> got(list.index.begin() + list.offset[i], list.index.begin() + list.offset[i + 1]);
+    for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k)
+      ASSERT_EQ(list.distance[k], (x[i] - x[list.index[k]]).norm()) << "particle " << i;
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, expected[i]) << "particle " << i;
+  }
+}
+
+struct SkinSetup {
+  SpatialHash hash;
+  SkinNeighbourLists lists;
+  SkinSetup(const Vec3& lo, const Vec3& hi, Real radius, Real skin) {
+    lists.configure(radius, skin);
+    hash.configure(lo, hi, lists.candidate_radius());
+  }
+  void rebuild(const std::vector<Vec3>& x) {
+    hash.build(x);
+    lists.rebuild(hash, x);
+  }
+};
+
+// Random motions that keep every displacement since the rebuild under skin / 2 (so no two
+// sum to the skin): the filtered lists hold exactly the neighbour sets of a fresh search,
+// step after step, and no rebuild is asked for.
+TEST(SkinNeighbourLists, SameSetsAsBruteForceAfterMotionsBelowTheCriterion) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const Real radius = 0.06, skin = 0.3 * radius;
+  const auto x0 = random_points(3000, Vec3::Constant(-0.02), Vec3::Constant(1.02), 21);
+  SkinSetup s(lo, hi, radius, skin);
+  EXPECT_TRUE(s.lists.needs_rebuild(x0));  // never built
+  s.rebuild(x0);
+  EXPECT_FALSE(s.lists.needs_rebuild(x0));
+  std::mt19937_64 rng(22);
+  std::normal_distribution<Real> normal(0, 1);
+  std::uniform_real_distribution<Real> u(0, 1);
+  std::vector<Vec3> x = x0;
+  NeighbourList list;
+  for (int step = 0; step < 12; ++step) {
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      // A random direction and a length up to 0.499 skin from the rebuild position; every
+      // few steps half the particles go to the limit, so pairs close in by almost the skin.
+      Vec3 d(normal(rng), normal(rng), normal(rng));
+      const Real length = (step % 3 == 2 && i % 2 == 0 ? 0.499 : 0.499 * u(rng)) * skin;
+      x[i] = x0[i] + d.normalized() * length;
+    }
+    ASSERT_FALSE(s.lists.needs_rebuild(x)) << "step " << step;
+    s.lists.neighbours(x, list);
+    expect_same_sets(list, x, radius);
+  }
+  EXPECT_EQ(s.lists.rebuilds(), 1);
+}
+
+// Pairs just outside the candidate radius that close in: the lists stay exact while the two
+// largest displacements sum to less than the skin, and a rebuild is asked for from there on.
+TEST(SkinNeighbourLists, DisplacementPastTheCriterionTriggersARebuild) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const Real radius = 0.1, skin = 0.03;
+  // a and b a hair beyond radius + skin apart (not candidates of each other), c far away.
+  const Real gap = (radius + skin) * (1 + 1e-12);
+  const std::vector<Vec3> x0 = {Vec3(0.3, 0.5, 0.5), Vec3(0.3 + gap, 0.5, 0.5), Vec3(0.9, 0.9, 0.9)};
+  SkinSetup s(lo, hi, radius, skin);
+  s.rebuild(x0);
+  NeighbourList list;
+  s.lists.neighbours(x0, list);
+  EXPECT_EQ(list.index.size(), 0u);
+  EXPECT_EQ(s.lists.candidates().index.size(), 0u);
+
+  // One particle alone may move by almost the skin: every pair's distance changes by less.
+  std::vector<Vec3> x = x0;
+  x[0].x() += 0.999 * skin;
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
+  s.lists.neighbours(x, list);
+  expect_same_sets(list, x, radius);
+  x[0].x() = x0[0].x() + skin;  // by the whole skin: a rebuild
+  EXPECT_TRUE(s.lists.needs_rebuild(x));
+
+  // Both by a little more than skin / 2 towards each other: now within radius, which the
+  // old candidates miss, so a rebuild must be asked for; after it the pair is found.
+  x = x0;
+  x[0].x() += 0.5001 * skin;
+  x[1].x() -= 0.5001 * skin;
+  ASSERT_LT((x[0] - x[1]).norm(), radius);
+  EXPECT_TRUE(s.lists.needs_rebuild(x));
+  s.lists.neighbours(x, list);
+  EXPECT_EQ(list.index.size(), 0u);  // (what a missed rebuild would give)
+  s.rebuild(x);
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
+  s.lists.neighbours(x, list);
+  expect_same_sets(list, x, radius);
+  EXPECT_EQ(list.count(0), 1u);
+  EXPECT_EQ(s.lists.rebuilds(), 2);
+
+  // Just under the criterion from the new rebuild: no rebuild.
+  std::vector<Vec3> y = x;
+  y[0].x() -= 0.49 * skin;
+  y[1].x() += 0.49 * skin;
+  EXPECT_FALSE(s.lists.needs_rebuild(y));
+
+  // A NaN position, another particle count, or invalidate(): a rebuild.
+  y = x;
+  y[2].y() = std::numeric_limits<Real>::quiet_NaN();
+  EXPECT_TRUE(s.lists.needs_rebuild(y));
+  y = x;
+  y.push_back(Vec3(0.1, 0.1, 0.1));
+  EXPECT_TRUE(s.lists.needs_rebuild(y));
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
+  s.lists.invalidate();
+  EXPECT_TRUE(s.lists.needs_rebuild(x));
+}
+
+TEST(SkinNeighbourLists, ZeroSkinRebuildsEveryTime) {
+  const auto x = random_points(500, Vec3::Zero(), Vec3::Ones(), 23);
+  SkinSetup s(Vec3::Zero(), Vec3::Ones(), 0.1, 0);
+  s.rebuild(x);
+  EXPECT_TRUE(s.lists.needs_rebuild(x));  // even without motion
+  NeighbourList list;
+  s.lists.neighbours(x, list);
+  expect_same_sets(list, x, 0.1);
+  EXPECT_THROW(s.lists.configure(0.1, -0.01), std::invalid_argument);
+  EXPECT_THROW(s.lists.configure(0, 0.01), std::invalid_argument);
+}
+
+TEST(SkinNeighbourLists, FilterSameWithOneAndTwoThreadsAndKeepsCandidateOrder) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const Real radius = 0.05, skin = 0.015;
+  const auto x0 = random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), 24);
+  SkinSetup s(lo, hi, radius, skin);
+  s.rebuild(x0);
+  std::vector<Vec3> x = x0;
+  std::mt19937_64 rng(25);
+  std::uniform_real_distribution<Real> u(-0.28 * skin, 0.28 * skin);  // |d| < 0.49 skin
+  for (auto& p : x) p += Vec3(u(rng), u(rng), u(rng));
+  ASSERT_FALSE(s.lists.needs_rebuild(x));
+  const int saved = omp_get_max_threads();
+  NeighbourList lists[2];
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    s.lists.neighbours(x, lists[t]);
+  }
+  omp_set_num_threads(saved);
+  EXPECT_EQ(lists[0].offset, lists[1].offset);
+  EXPECT_EQ(lists[0].index, lists[1].index);
+  EXPECT_EQ(lists[0].distance, lists[1].distance);
+  // Each row is the candidates' row with the entries at radius or beyond taken out.
+  const NeighbourList& c = s.lists.candidates();
+  for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
+    std::vector<Index> expected;
+    for (std::uint32_t k = c.offset[i]; k < c.offset[i + 1]; ++k)
+      if ((x[i] - x[c.index[k]]).squaredNorm() < radius * radius) expected.push_back(c.index[k]);
+    const std::vector<Index> got(lists[0].index.begin() + lists[0].offset[i],
+                                 lists[0].index.begin() + lists[0].offset[i + 1]);
+    ASSERT_EQ(got, expected) << "particle " << i;
+  }
+  EXPECT_GT(lists[0].index.size(), 20000u);
+}
+
+TEST(SkinNeighbourLists, FilterRejectsMismatchedInput) {
+  const auto x = random_points(100, Vec3::Zero(), Vec3::Ones(), 26);
+  SkinSetup s(Vec3::Zero(), Vec3::Ones(), 0.1, 0.02);
+  NeighbourList list;
+  EXPECT_THROW(s.lists.neighbours(x, list), std::logic_error);  // never built
+  s.rebuild(x);
+  const std::vector<Vec3> fewer(x.begin(), x.begin() + 50);
+  EXPECT_THROW(filter_neighbour_list(s.lists.candidates(), fewer, 0.1, list), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace sph
