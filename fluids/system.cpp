@@ -3,9 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
 
 #include "common/handles.h"
 #include "common/leapfrog.h"
@@ -164,13 +161,6 @@ void System::compute_density_pressure() {
     density_pressure_pass<false>();
 }
 
-// Mirror images of neighbour j across a wall with i at distance d_i from it can be within h
-// only if d_i + d_j < h (the image's offset along the normal is d_i + d_j). The bound has
-// slack, so it skips only images the exact test would reject too: results are unchanged.
-namespace {
-constexpr Real kImageBoundSlack = 1 + 1e-9;
-}
-
 template <bool kAllInPressure>
 void System::density_pressure_pass() {
   ParticleSet& p = particles_;
@@ -239,9 +229,6 @@ void System::force_pass() {
   const Index n = static_cast<Index>(p.size());
   const Real scale = sim_scale(), h = smoothing_radius();
   const Real image_bound = h / scale * kImageBoundSlack;
-  const Vec3 g = scene_.solver.gravity;
-  const Real limit = scene_.solver.acceleration_limit;
-  const auto& pg = scene_.solver.point_gravity;
   const SpikyKernel spiky = spiky_;
   const ViscosityKernel viscosity = viscosity_;
   const std::uint32_t* offset = neighbours_.offset.data();
@@ -296,288 +283,27 @@ void System::force_pass() {
           add_image(j, near[w].mirror(p.position[j]), near[w].mirror_velocity(p.velocity_eval[j]));
         }
       }
-      // The FLUIDS "speed limit" caps this SPH acceleration, not the velocity.
-      if (limit > 0) {
-        const Real len = a_sph.norm();
-        if (len > limit) a_sph *= limit / len;
-      }
     }
-    Vec3 a = a_sph + g;
-    if (pg) {
-      const Vec3 d = pg->center - p.position[i];
-      const Real len = d.norm();
-      if (len > 0) a += (pg->strength / len) * d;
-    }
-    p.acceleration[i] = a;
+    p.acceleration[i] = total_acceleration(i, a_sph);
   }
 }
 
-#if defined(__AVX2__)
-namespace {
-// Four rows of four doubles in, their columns out (c[k] = lane k of every row).
-inline void transpose4(const __m256d r0, const __m256d r1, const __m256d r2, const __m256d r3, __m256d* c) {
-  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
-}
-// (l0 + l1) + (l2 + l3): a fixed order.
-inline Real lane_sum(const __m256d v) {
-  alignas(32) double l[4];
-  _mm256_store_pd(l, v);
-  return (l[0] + l[1]) + (l[2] + l[3]);
-}
-// A wall plane broadcast to four lanes.
-struct WallLanes {
-  __m256d px, py, pz, nx, ny, nz, vx, vy, vz;
-  WallLanes() = default;
-  explicit WallLanes(const WallPlane& w)
-      : px(_mm256_set1_pd(w.point.x())), py(_mm256_set1_pd(w.point.y())), pz(_mm256_set1_pd(w.point.z())),
-        nx(_mm256_set1_pd(w.normal.x())), ny(_mm256_set1_pd(w.normal.y())), nz(_mm256_set1_pd(w.normal.z())),
-        vx(_mm256_set1_pd(w.velocity.x())), vy(_mm256_set1_pd(w.velocity.y())), vz(_mm256_set1_pd(w.velocity.z())) {}
-  // (x - point).normal, summed ((x n_x + y n_y) + z n_z).
-  __m256d distance(__m256d x, __m256d y, __m256d z) const {
-    return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, px), nx), _mm256_mul_pd(_mm256_sub_pd(y, py), ny)),
-                         _mm256_mul_pd(_mm256_sub_pd(z, pz), nz));
-  }
-};
-// Four neighbours: entries k .. k + 3 of the list, or, for a row's last 1 to 3, copies
-// padded with particle i at distance `pad`; `live` masks the lanes that are entries.
-struct Quad {
-  const Index* j;
-  const Real* r;
-  __m256d live;
-  alignas(32) Index tail_j[4];
-  alignas(32) double tail_r[4];
-  void at(const Index* index, const Real* distance, std::uint32_t k, std::uint32_t end, Index i, Real pad) {
-    j = index + k;
-    r = distance + k;
-    if (k + 4 <= end) {
-      live = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-      return;
-    }
-    alignas(32) std::int64_t mask[4];
-    for (std::uint32_t l = 0; l < 4; ++l) {
-      mask[l] = k + l < end ? -1 : 0;
-      tail_j[l] = k + l < end ? index[k + l] : i;
-      tail_r[l] = k + l < end ? distance[k + l] : pad;
-    }
-    live = _mm256_castsi256_pd(_mm256_load_si256(reinterpret_cast<const __m256i*>(mask)));
-    j = tail_j;
-    r = tail_r;
-  }
-};
-}  // namespace
-
-// density_pressure_pass<true>, four neighbours at a time (AVX2):
-// rho_i = m_i W(0) + sum_j m_j W_poly6(r_ij) + the mirror images (Muller 2003 eq. 3 with
-// eq. 20). Lanes are summed in a fixed order: the result depends on the neighbour order
-// only, not on the threads.
-void System::uniform_fluid_density() {
-  ParticleSet& p = particles_;
-  const Index n = static_cast<Index>(p.size());
-  const Real scale = sim_scale(), h = smoothing_radius(), h2 = h * h;
-  const Real image_bound = h / scale * kImageBoundSlack;
-  const Real self_w = poly6_.value_r2(0);
-  const Poly6Kernel poly6 = poly6_;
-  const std::uint32_t* offset = neighbours_.offset.data();
-  const Index* index = neighbours_.index.data();
-  const Real* distance = neighbours_.distance.data();
-  density_input_.resize(n);
-  DensityInput* in = density_input_.data();
-#pragma omp parallel
-  {
-#pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
-#pragma omp for schedule(dynamic, 256)  // each particle writes only its own slots
-    for (Index i = 0; i < n; ++i) {
-      const Vec3& xi = p.position[i];
-      std::array<WallPlane, 6> near;
-      const int walls = walls_near(i, near);
-      WallLanes wall_lanes[6];
-      __m256d di[6];
-      for (int w = 0; w < walls; ++w) {
-        wall_lanes[w] = WallLanes(near[w]);
-        di[w] = _mm256_set1_pd(near[w].distance(xi));
-      }
-      const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
-      const __m256d vscale = _mm256_set1_pd(scale), vh2 = _mm256_set1_pd(h2), vbound = _mm256_set1_pd(image_bound);
-      const __m256d vc = _mm256_set1_pd(poly6.coefficient), two = _mm256_set1_pd(2.0);
-      __m256d acc = _mm256_setzero_pd();
-      // m_j W_poly6(r^2) = m_j c (h^2 - r^2)^3 where r^2 < h^2, else 0.
-      auto add = [&](__m256d r2, __m256d m, __m256d keep) {
-        const __m256d d = _mm256_sub_pd(vh2, r2);
-        const __m256d w = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(vc, d), d), d);
-        acc = _mm256_add_pd(acc, _mm256_and_pd(_mm256_mul_pd(m, w), _mm256_and_pd(keep, _mm256_cmp_pd(r2, vh2, _CMP_LT_OQ))));
-      };
-      const std::uint32_t end = offset[i + 1];
-      Quad q;
-      for (std::uint32_t k = offset[i]; k < end; k += 4) {
-        q.at(index, distance, k, end, i, 2 * h / scale);
-        __m256d c[4];  // x, y, z, m of the four
-        transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
-                   _mm256_load_pd(&in[q.j[3]].x), c);
-        const __m256d r = _mm256_mul_pd(_mm256_loadu_pd(q.r), vscale);
-        add(_mm256_mul_pd(r, r), c[3], q.live);
-        for (int w = 0; w < walls; ++w) {
-          const WallLanes& wl = wall_lanes[w];
-          const __m256d dj = wl.distance(c[0], c[1], c[2]);
-          const __m256d keep = _mm256_and_pd(q.live, _mm256_cmp_pd(_mm256_add_pd(di[w], dj), vbound, _CMP_LT_OQ));
-          if (_mm256_movemask_pd(keep) == 0) continue;
-          // x_i - (x_j - 2 d_j n), in scene units, then squared and scaled to metres.
-          const __m256d t = _mm256_mul_pd(two, dj);
-          const __m256d dx = _mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx)));
-          const __m256d dy = _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny)));
-          const __m256d dz = _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz)));
-          const __m256d s2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-          add(_mm256_mul_pd(_mm256_mul_pd(s2, vscale), vscale), c[3], keep);
-        }
-      }
-      Real rho = p.mass[i] * self_w + lane_sum(acc);
-      for (int w = 0; w < walls; ++w) {  // i's own images
-        const Real r2_self = (xi - near[w].mirror(xi)).squaredNorm() * scale * scale;
-        if (r2_self < h2) rho += p.mass[i] * poly6.value_r2(r2_self);
-      }
-      p.density[i] = rho;
-      const MaterialInfo& mi = materials_[p.material[i]];
-      Real pressure = mi.stiffness * (rho - mi.rest_density);  // FLUIDS v.2: k_int (rho - rho_0)
-      if (mi.clamp_negative_pressure && pressure < 0) pressure = 0;
-      p.pressure[i] = pressure;
-    }
-  }
-}
-
-// force_pass<true> for the common case (every material in pressure, one viscosity), four
-// neighbours (and their mirror images) at a time (AVX2), with 1 / rho_i out of the sum:
-// a_i = 1/rho_i sum_j (m_j / rho_j) [-(p_i + p_j) grad W_spiky + mu lap W_visc (v_j - v_i)]
-// (Muller 2003 eqs. 10 and 14, without the 1/2 as in force_pass). Lanes are summed in a
-// fixed order: the result depends on the neighbour order only, not on the threads.
-void System::uniform_fluid_forces() {
-  ParticleSet& p = particles_;
-  const Index n = static_cast<Index>(p.size());
-  const Real scale = sim_scale(), h = smoothing_radius();
-  const Real image_bound = h / scale * kImageBoundSlack;
-  const Vec3 g = scene_.solver.gravity;
+Vec3 System::total_acceleration(Index i, Vec3 a_sph) const {
+  // The FLUIDS "speed limit" caps the SPH acceleration, not the velocity.
   const Real limit = scene_.solver.acceleration_limit;
-  const auto& pg = scene_.solver.point_gravity;
-  const SpikyKernel spiky = spiky_;
-  const ViscosityKernel viscosity = viscosity_;
-  const Real mu = 0.5 * (materials_.front().viscosity + materials_.front().viscosity);
-  const bool viscous = mu > 0;
-  const std::uint32_t* offset = neighbours_.offset.data();
-  const Index* index = neighbours_.index.data();
-  const Real* distance = neighbours_.distance.data();
-  force_input_.resize(n);
-  ForceInput* in = force_input_.data();
-#pragma omp parallel
-  {
-#pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i)
-      in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.velocity_eval[i].x(),
-               p.velocity_eval[i].y(), p.velocity_eval[i].z(), p.pressure[i], p.mass[i] / p.density[i]};
-#pragma omp for schedule(dynamic, 256)  // each particle writes only its own slots
-    for (Index i = 0; i < n; ++i) {
-      const Vec3& xi = p.position[i];
-      const Vec3& vi = p.velocity_eval[i];
-      const Real pi = p.pressure[i], rhoi = p.density[i];
-      std::array<WallPlane, 6> near;
-      const int walls = walls_near(i, near);
-      WallLanes wall_lanes[6];
-      __m256d di[6];
-      for (int w = 0; w < walls; ++w) {
-        wall_lanes[w] = WallLanes(near[w]);
-        di[w] = _mm256_set1_pd(near[w].distance(xi));
-      }
-      const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
-      const __m256d vvxi = _mm256_set1_pd(vi.x()), vvyi = _mm256_set1_pd(vi.y()), vvzi = _mm256_set1_pd(vi.z());
-      const __m256d vpi = _mm256_set1_pd(pi), vh = _mm256_set1_pd(h), vscale = _mm256_set1_pd(scale);
-      const __m256d vbound = _mm256_set1_pd(image_bound), two = _mm256_set1_pd(2.0);
-      const __m256d vgc = _mm256_set1_pd(spiky.gradient_coefficient), vzero = _mm256_setzero_pd();
-      const __m256d vmu = _mm256_set1_pd(mu), vlc = _mm256_set1_pd(viscosity.laplacian_coefficient);
-      const __m256d sign = _mm256_set1_pd(-0.0);
-      __m256d ax = vzero, ay = vzero, az = vzero;
-      // One pair term per lane, times m_j / rho_j, where `keep` and r < h (r in metres, rij
-      // = x_i - x_j in metres): grad W_spiky = (-3 c (h - r)^2 / r) rij, zero at r = 0 as in
-      // SpikyKernel::gradient; lap W_visc = 45 / (pi h^6) (h - r).
-      auto add = [&](__m256d rx, __m256d ry, __m256d rz, __m256d r, __m256d vx, __m256d vy, __m256d vz,
-                     __m256d pj, __m256d qj, __m256d keep) {
-        const __m256d inside = _mm256_and_pd(keep, _mm256_cmp_pd(r, vh, _CMP_LT_OQ));
-        const __m256d positive = _mm256_cmp_pd(r, vzero, _CMP_GT_OQ);
-        const __m256d d = _mm256_sub_pd(vh, r);
-        const __m256d gf = _mm256_and_pd(
-            _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(vgc, d), d), _mm256_blendv_pd(vh, r, positive)), positive);
-        const __m256d s = _mm256_xor_pd(_mm256_add_pd(vpi, pj), sign);  // -(p_i + p_j)
-        __m256d tx = _mm256_mul_pd(s, _mm256_mul_pd(gf, rx));
-        __m256d ty = _mm256_mul_pd(s, _mm256_mul_pd(gf, ry));
-        __m256d tz = _mm256_mul_pd(s, _mm256_mul_pd(gf, rz));
-        if (viscous) {
-          const __m256d lap = _mm256_mul_pd(vmu, _mm256_mul_pd(vlc, d));
-          tx = _mm256_add_pd(tx, _mm256_mul_pd(lap, _mm256_sub_pd(vx, vvxi)));
-          ty = _mm256_add_pd(ty, _mm256_mul_pd(lap, _mm256_sub_pd(vy, vvyi)));
-          tz = _mm256_add_pd(tz, _mm256_mul_pd(lap, _mm256_sub_pd(vz, vvzi)));
-        }
-        ax = _mm256_add_pd(ax, _mm256_and_pd(_mm256_mul_pd(tx, qj), inside));
-        ay = _mm256_add_pd(ay, _mm256_and_pd(_mm256_mul_pd(ty, qj), inside));
-        az = _mm256_add_pd(az, _mm256_and_pd(_mm256_mul_pd(tz, qj), inside));
-      };
-      const std::uint32_t end = offset[i + 1];
-      Quad q;
-      for (std::uint32_t k = offset[i]; k < end; k += 4) {
-        q.at(index, distance, k, end, i, 2 * h / scale);
-        __m256d c[8];  // x, y, z, vx, vy, vz, pressure, mass / density of the four
-        transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
-                   _mm256_load_pd(&in[q.j[3]].x), c);
-        transpose4(_mm256_load_pd(&in[q.j[0]].vy), _mm256_load_pd(&in[q.j[1]].vy), _mm256_load_pd(&in[q.j[2]].vy),
-                   _mm256_load_pd(&in[q.j[3]].vy), c + 4);
-        const __m256d r = _mm256_mul_pd(_mm256_loadu_pd(q.r), vscale);
-        add(_mm256_mul_pd(_mm256_sub_pd(vxi, c[0]), vscale), _mm256_mul_pd(_mm256_sub_pd(vyi, c[1]), vscale),
-            _mm256_mul_pd(_mm256_sub_pd(vzi, c[2]), vscale), r, c[3], c[4], c[5], c[6], c[7], q.live);
-        for (int w = 0; w < walls; ++w) {  // mirror images of the four across the walls near i
-          const WallLanes& wl = wall_lanes[w];
-          const __m256d dj = wl.distance(c[0], c[1], c[2]);
-          const __m256d keep = _mm256_and_pd(q.live, _mm256_cmp_pd(_mm256_add_pd(di[w], dj), vbound, _CMP_LT_OQ));
-          if (_mm256_movemask_pd(keep) == 0) continue;
-          // x_j - 2 d_j n; v_j - 2 ((v_j - v_wall).n) n (free slip).
-          const __m256d t = _mm256_mul_pd(two, dj);
-          const __m256d rx = _mm256_mul_pd(_mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx))), vscale);
-          const __m256d ry = _mm256_mul_pd(_mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny))), vscale);
-          const __m256d rz = _mm256_mul_pd(_mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz))), vscale);
-          const __m256d r_image = _mm256_sqrt_pd(
-              _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz)));
-          const __m256d dvx = _mm256_sub_pd(c[3], wl.vx), dvy = _mm256_sub_pd(c[4], wl.vy), dvz = _mm256_sub_pd(c[5], wl.vz);
-          const __m256d u = _mm256_mul_pd(two, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dvx, wl.nx), _mm256_mul_pd(dvy, wl.ny)),
-                                                            _mm256_mul_pd(dvz, wl.nz)));
-          add(rx, ry, rz, r_image, _mm256_sub_pd(c[3], _mm256_mul_pd(u, wl.nx)), _mm256_sub_pd(c[4], _mm256_mul_pd(u, wl.ny)),
-              _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep);
-        }
-      }
-      Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
-      for (int w = 0; w < walls; ++w) {  // i's own images
-        const Vec3 rij = (xi - near[w].mirror(xi)) * scale;
-        const Real r = rij.norm();
-        if (r >= h) continue;
-        Vec3 term = (-(pi + pi)) * spiky.gradient(rij, r);
-        if (viscous) term += (mu * viscosity.laplacian(r)) * (near[w].mirror_velocity(vi) - vi);
-        sum += term * in[i].mass_over_density;
-      }
-      Vec3 a_sph = sum / rhoi;
-      if (limit > 0) {  // the FLUIDS "speed limit" caps the SPH acceleration
-        const Real len = a_sph.norm();
-        if (len > limit) a_sph *= limit / len;
-      }
-      Vec3 a = a_sph + g;
-      if (pg) {
-        const Vec3 dd = pg->center - p.position[i];
-        const Real len = dd.norm();
-        if (len > 0) a += (pg->strength / len) * dd;
-      }
-      p.acceleration[i] = a;
-    }
+  if (limit > 0) {
+    const Real len = a_sph.norm();
+    if (len > limit) a_sph *= limit / len;
   }
+  Vec3 a = a_sph + scene_.solver.gravity;
+  if (const auto& pg = scene_.solver.point_gravity) {
+    const Vec3 d = pg->center - particles_.position[i];
+    const Real len = d.norm();
+    if (len > 0) a += (pg->strength / len) * d;
+  }
+  return a;
 }
-#endif
+
 
 void System::integrate() {
   leapfrog_advance(particles_, dt(), sim_scale());

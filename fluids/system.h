@@ -78,6 +78,12 @@ class System {
   void compute_forces();
   template <bool kAllInPressure>
   void force_pass();
+  // SPH acceleration plus the acceleration limit, gravity and point gravity.
+  Vec3 total_acceleration(Index i, Vec3 a_sph) const;
+  // Mirror images of neighbour j across a wall with i at distance d_i from it can be within
+  // h only if d_i + d_j < h (the image's offset along the normal is d_i + d_j). The bound
+  // has slack, so it skips only images the exact test would reject too.
+  static constexpr Real kImageBoundSlack = 1 + 1e-9;
   void uniform_fluid_density();  // (AVX2 builds)
   void uniform_fluid_forces();   // (AVX2 builds)
   void integrate();

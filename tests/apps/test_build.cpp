@@ -62,7 +62,9 @@ TEST(Build, RegionsSwitchMaterialsInOrderAndMassesFollow) {
     EXPECT_EQ(p.material[i], expected) << x;
     oil_count += p.material[i] == oil;
     // Mass scales with the material's rest density at the same spacing.
-    if (p.material[i] == oil) EXPECT_NEAR(p.mass[i] / p.mass[0], 0.8, 1e-12);
+    if (p.material[i] == oil) {
+      EXPECT_NEAR(p.mass[i] / p.mass[0], 0.8, 1e-12);
+    }
   }
   // Cell centres at x = 0.01, 0.03, ...: oil keeps x = 0.07 and 0.09 (two slabs of 100).
   EXPECT_EQ(oil_count, 200u);
