@@ -365,7 +365,8 @@ void System::emit() {
 
 void System::drain() {
   const std::size_t n = particles_.size();
-  std::vector<std::uint8_t> keep(n, 1);
+  std::vector<std::uint8_t>& keep = drain_keep_;  // reused: no allocation in the step
+  keep.assign(n, 1);
   bool any = false;
   for (std::size_t i = 0; i < n; ++i)
     for (const auto& d : scene_.drains)

@@ -98,6 +98,7 @@ class System {
   std::vector<Vec3> anchor_;
   std::vector<Real> emitter_mass_;
   std::vector<Real> emitter_accumulator_;
+  std::vector<std::uint8_t> drain_keep_;  // drain(): which particles stay
   SplitMix64 rng_;
 
   SpatialHash hash_;

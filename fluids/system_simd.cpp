@@ -38,6 +38,17 @@ struct WallLanes {
                          _mm256_mul_pd(_mm256_sub_pd(z, pz), nz));
   }
 };
+// The walls near particle i broadcast to four lanes, with i's distance to each.
+struct NearWalls {
+  WallLanes lanes[6];
+  __m256d distance_i[6];
+  NearWalls(const std::array<WallPlane, 6>& near, int count, const Vec3& xi) {
+    for (int w = 0; w < count; ++w) {
+      lanes[w] = WallLanes(near[w]);
+      distance_i[w] = _mm256_set1_pd(near[w].distance(xi));
+    }
+  }
+};
 // Four neighbours: entries k .. k + 3 of the list, or, for a row's last 1 to 3, copies
 // padded with particle i at distance `pad`; `live` masks the lanes that are entries.
 struct Quad {
@@ -91,12 +102,9 @@ void System::uniform_fluid_density() {
       const Vec3& xi = p.position[i];
       std::array<WallPlane, 6> near;
       const int walls = walls_near(i, near);
-      WallLanes wall_lanes[6];
-      __m256d di[6];
-      for (int w = 0; w < walls; ++w) {
-        wall_lanes[w] = WallLanes(near[w]);
-        di[w] = _mm256_set1_pd(near[w].distance(xi));
-      }
+      const NearWalls nw(near, walls, xi);
+      const WallLanes* wall_lanes = nw.lanes;
+      const __m256d* di = nw.distance_i;
       const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
       const __m256d vscale = _mm256_set1_pd(scale), vh2 = _mm256_set1_pd(h2), vbound = _mm256_set1_pd(image_bound);
       const __m256d vc = _mm256_set1_pd(poly6.coefficient), two = _mm256_set1_pd(2.0);
@@ -156,7 +164,7 @@ void System::uniform_fluid_forces() {
   const Real image_bound = h / scale * kImageBoundSlack;
   const SpikyKernel spiky = spiky_;
   const ViscosityKernel viscosity = viscosity_;
-  const Real mu = 0.5 * (materials_.front().viscosity + materials_.front().viscosity);
+  const Real mu = materials_.front().viscosity;  // the pair mean of one shared value
   const bool viscous = mu > 0;
   const std::uint32_t* offset = neighbours_.offset.data();
   const Index* index = neighbours_.index.data();
@@ -176,12 +184,9 @@ void System::uniform_fluid_forces() {
       const Real pi = p.pressure[i], rhoi = p.density[i];
       std::array<WallPlane, 6> near;
       const int walls = walls_near(i, near);
-      WallLanes wall_lanes[6];
-      __m256d di[6];
-      for (int w = 0; w < walls; ++w) {
-        wall_lanes[w] = WallLanes(near[w]);
-        di[w] = _mm256_set1_pd(near[w].distance(xi));
-      }
+      const NearWalls nw(near, walls, xi);
+      const WallLanes* wall_lanes = nw.lanes;
+      const __m256d* di = nw.distance_i;
       const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
       const __m256d vvxi = _mm256_set1_pd(vi.x()), vvyi = _mm256_set1_pd(vi.y()), vvzi = _mm256_set1_pd(vi.z());
       const __m256d vpi = _mm256_set1_pd(pi), vh = _mm256_set1_pd(h), vscale = _mm256_set1_pd(scale);
