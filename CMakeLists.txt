@@ -26,11 +26,13 @@ find_package(tinyobjloader REQUIRED)
 
 # Flags every target of this project compiles with (also recorded by `sph --version`).
 add_library(sph_build_flags INTERFACE)
-target_compile_options(sph_build_flags INTERFACE ${SPH_FP_FLAGS} -Wall -Wextra)
+target_compile_options(sph_build_flags INTERFACE ${SPH_FP_FLAGS} -Wall -Wextra
+  -Wno-missing-field-initializers)  # C++20 designated initializers leave the rest defaulted
 string(REPLACE ";" " " SPH_FLAGS_STRING "${SPH_FP_FLAGS}")
 
 add_subdirectory(common)
 add_subdirectory(fluids)
+add_subdirectory(elastic)
 
 if(SPH_BUILD_APPS)
   find_package(CLI11 REQUIRED)

@@ -53,31 +53,41 @@ Real collider_signed_distance(const ColliderDesc& c, const Vec3& p, Vec3& normal
   return 1e30;
 }
 
+Vec3 Colliders::contact_acceleration(const ColliderDesc& c, const Vec3& x, const Vec3& v, Real dt) const {
+  Vec3 nrm;
+  const Real d = 2 * particle_radius - collider_signed_distance(c, x, nrm) * sim_scale;
+  if (d <= 0) return Vec3::Zero();
+  const Real k = c.stiffness.value_or(default_stiffness), damp = c.damping.value_or(default_damping);
+  const Real an = k * d - damp * v.dot(nrm);
+  if (an <= 0) return Vec3::Zero();
+  Vec3 a = an * nrm;
+  if (c.friction > 0) {
+    const Vec3 vt = v - v.dot(nrm) * nrm;
+    const Real speed = vt.norm();
+    if (speed > 0) a -= std::min(c.friction * an, speed / dt) * (vt / speed);
+  }
+  return a;
+}
+
 void Colliders::apply(ParticleSet& p, Real dt) const {
   if (list.empty()) return;
-  const Real reach = 2 * particle_radius;
   const Index n = static_cast<Index>(p.size());
 #pragma omp parallel for schedule(static)
   for (Index i = 0; i < n; ++i) {
     if (p.flags[i] & (kFixed | kKinematic)) continue;
-    const Vec3& v = p.velocity_eval[i];
     Vec3 a = Vec3::Zero();
-    for (const auto& c : list) {
-      Vec3 nrm;
-      const Real d = reach - collider_signed_distance(c, p.position[i], nrm) * sim_scale;
-      if (d <= 0) continue;
-      const Real k = c.stiffness.value_or(default_stiffness), damp = c.damping.value_or(default_damping);
-      const Real an = k * d - damp * v.dot(nrm);
-      if (an <= 0) continue;
-      a += an * nrm;
-      if (c.friction > 0) {
-        const Vec3 vt = v - v.dot(nrm) * nrm;
-        const Real speed = vt.norm();
-        if (speed > 0) a -= std::min(c.friction * an, speed / dt) * (vt / speed);
-      }
-    }
+    for (const auto& c : list) a += contact_acceleration(c, p.position[i], p.velocity_eval[i], dt);
     p.acceleration[i] += a;
   }
+}
+
+Vec3 Colliders::load(const ParticleSet& p, std::size_t c, Real dt) const {
+  Vec3 f = Vec3::Zero();  // serial, in particle order
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & (kFixed | kKinematic)) continue;
+    f -= p.mass[i] * contact_acceleration(list[c], p.position[i], p.velocity_eval[i], dt);
+  }
+  return f;
 }
 
 }  // namespace sph

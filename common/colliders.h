@@ -22,6 +22,11 @@ struct Colliders {
   // Friction: Coulomb, |a_t| <= mu a_n, and never more than what stops the tangential
   // velocity within this step (|v_t| / dt), so friction cannot reverse the sliding.
   void apply(ParticleSet& particles, Real dt) const;
+  // The contact acceleration collider c gives a particle at x with velocity v (m/s).
+  Vec3 contact_acceleration(const ColliderDesc& c, const Vec3& x, const Vec3& v, Real dt) const;
+  // The force (N) the particles exert on collider c in their present state: minus the sum
+  // of the contact forces it gives them.
+  Vec3 load(const ParticleSet& particles, std::size_t c, Real dt) const;
 };
 
 }  // namespace sph

@@ -99,6 +99,7 @@ struct HandleDesc {
 
 struct ColliderDesc {
   enum class Type { Plane, Box, Sphere, Capsule };
+  std::string name;                             // stats.csv columns NAME_fx, NAME_fy, NAME_fz
   Type type = Type::Plane;
   Vec3 point = Vec3::Zero(), normal{0, 0, 1};   // plane: particles stay on the normal side
   Vec3 min = Vec3::Zero(), max = Vec3::Zero();  // box (solid)

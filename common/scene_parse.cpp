@@ -114,6 +114,8 @@ const TypedSchemas& collider_schemas() {
     auto common = [](const std::string& t, std::initializer_list<FieldSpec> own) {
       auto sc = std::make_shared<Schema>();
       sc->field(choice("type", {t}, nullptr, "collider type"));
+      sc->field(opt(typed("name", FieldType::String, nullptr, "",
+                          "name (default collider<index>): its load is NAME_fx, NAME_fy, NAME_fz in stats.csv")));
       for (const auto& f : own) sc->field(f);
       sc->field(non_negative("friction", 0.0, "", "Coulomb friction coefficient"));
       sc->field(opt(non_negative("stiffness", nullptr, "1/s^2", "penalty stiffness (default: domain.wall_stiffness)")));
@@ -558,6 +560,11 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
       std::string type;
       json v = validate_typed(r["colliders"][i], file, path, collider_schemas(), &type);
       ColliderDesc c;
+      if (!v.contains("name")) v["name"] = "collider" + std::to_string(i);
+      c.name = v["name"].get<std::string>();
+      for (const auto& other : s.colliders)
+        if (other.name == c.name)
+          fail(file, json_path(path, "name"), "duplicate collider name '" + c.name + "' (names must be unique)");
       if (type == "plane") {
         c.type = ColliderDesc::Type::Plane;
         c.point = json_to_vec3(v["point"]);

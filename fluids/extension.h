@@ -27,6 +27,9 @@ class Extension {
  public:
   virtual ~Extension() = default;
   virtual std::string name() const = 0;
+  // Whether this extension reads the system's neighbour lists (System::neighbours()). A
+  // scene whose particles take no part in SPH pressure skips the search unless one does.
+  virtual bool needs_neighbours() const { return false; }
 
   // Step 3 of DESIGN.md: after density and pressure (elastic: rotations, strain, stress).
   virtual void update_state(System&) {}

@@ -48,6 +48,19 @@ System::System(SystemSetup setup)
     if (materials_[m].takes_part_in_pressure) pressure_active_ = true;
   for (const auto& e : scene_.emitters)
     if (materials_[scene_.material_index(e.material)].takes_part_in_pressure) pressure_active_ = true;
+  // Number density (Solenthaler and Pajarola 2008) where particles of different rest
+  // densities meet in the pressure sum, or solids take part in it: rho_i = m_i sum_j W_ij.
+  // The mass-weighted sum would give a light particle next to heavy ones a false density.
+  std::vector<bool> present(materials_.size(), false);
+  for (auto m : particles_.material) present[m] = true;
+  for (const auto& e : scene_.emitters) present[scene_.material_index(e.material)] = true;
+  Real pressure_rest_density = -1;
+  for (std::size_t m = 0; m < materials_.size(); ++m) {
+    if (!present[m] || !materials_[m].takes_part_in_pressure) continue;
+    if (!materials_[m].is_fluid) number_density_ = true;
+    if (pressure_rest_density < 0) pressure_rest_density = materials_[m].rest_density;
+    else if (materials_[m].rest_density != pressure_rest_density) number_density_ = true;
+  }
   all_in_pressure_ = true;
   uniform_viscosity_ = true;
   for (const auto& m : materials_) {
@@ -99,9 +112,14 @@ void System::add_extension(std::unique_ptr<Extension> extension) { extensions_.p
 
 void System::step() {
   const auto t0 = Clock::now();
-  // 1. Neighbour lists, all particles (renumbered by cell at the first step and now and then).
-  if (last_reorder_ < 0) skin_lists_.invalidate();
-  update_neighbourhoods(true);
+  // 1. Neighbour lists, all particles (renumbered by cell at the first step and now and then),
+  // when anything reads them.
+  bool neighbours_needed = pressure_active_;
+  for (const auto& e : extensions_) neighbours_needed = neighbours_needed || e->needs_neighbours();
+  if (neighbours_needed) {
+    if (last_reorder_ < 0) skin_lists_.invalidate();
+    update_neighbourhoods(true);
+  }
   const auto t1 = Clock::now();
   times_.hash += std::chrono::duration<double>(t1 - t0).count();
 
@@ -124,6 +142,7 @@ void System::step() {
   times_.forces += std::chrono::duration<double>(t5 - t4).count();
 
   // 6. Leapfrog for every moving particle; handles follow their paths.
+  if (!scene_.handles.empty()) account_handle_work();
   integrate();
   time_ += dt();
   ++steps_;
@@ -151,7 +170,7 @@ int System::walls_near(Index i, std::array<WallPlane, 6>& near) const {
 void System::compute_density_pressure() {
   wall_planes_ = walls_.planes(time_);
 #if defined(__AVX2__)
-  if (all_in_pressure_)
+  if (all_in_pressure_ && !number_density_)
     uniform_fluid_density();
   else
 #endif
@@ -169,6 +188,7 @@ void System::density_pressure_pass() {
   const Real image_bound = smoothing_radius() / scale * kImageBoundSlack;
   const Real self_w = poly6_.value_r2(0);
   const Poly6Kernel poly6 = poly6_;
+  const bool number_density = number_density_;
   const std::uint32_t* offset = neighbours_.offset.data();
   const Index* index = neighbours_.index.data();
   const Real* distance = neighbours_.distance.data();
@@ -177,13 +197,15 @@ void System::density_pressure_pass() {
   for (Index i = 0; i < n; ++i) {
     const MaterialInfo& mi = materials_[p.material[i]];
     if (!kAllInPressure && !mi.takes_part_in_pressure) continue;
-    // rho_i = sum_j m_j W_poly6(r_ij), self term included (FLUIDS v.2 leaves it out).
+    // rho_i = sum_j m_j W_poly6(r_ij), self term included (FLUIDS v.2 leaves it out); or,
+    // with number_density, m_i sum_j W_poly6(r_ij) (each neighbour weighs m_i).
+    auto weight = [&](Index j) { return number_density ? p.mass[i] : p.mass[j]; };
     Real rho = p.mass[i] * self_w;
     for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
       const Index j = index[k];
       if (!in_pressure(j)) continue;
       const Real r = distance[k] * scale;
-      rho += p.mass[j] * poly6.value_r2(r * r);
+      rho += weight(j) * poly6.value_r2(r * r);
     }
     std::array<WallPlane, 6> near;
     const int walls = walls_near(i, near);
@@ -197,7 +219,7 @@ void System::density_pressure_pass() {
         if (!in_pressure(j)) continue;
         if (di + near[w].distance(p.position[j]) >= image_bound) continue;
         const Real r2 = (xi - near[w].mirror(p.position[j])).squaredNorm() * scale * scale;
-        if (r2 < h2) rho += p.mass[j] * poly6.value_r2(r2);
+        if (r2 < h2) rho += weight(j) * poly6.value_r2(r2);
       }
     }
     p.density[i] = rho;
@@ -304,6 +326,34 @@ Vec3 System::total_acceleration(Index i, Vec3 a_sph) const {
   return a;
 }
 
+
+Vec3 System::handle_load(std::size_t h) const {
+  Vec3 f = Vec3::Zero();  // serial, in particle order
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    if (handle_of_[i] == static_cast<std::int32_t>(h))
+      f += particles_.mass[i] * (particles_.acceleration[i] - scene_.solver.gravity);
+  return f;
+}
+
+// The handle particles push the rest with minus the force they feel from it; over this step
+// that does -m (a - g) . v dt of work, v the path's velocity (midpoint of the step).
+void System::account_handle_work() {
+  const Real t_mid = time_ + 0.5 * dt();
+  Real work = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    if (handle_of_[i] < 0) continue;
+    const Vec3 v = path_velocity(scene_.handles[handle_of_[i]].path, t_mid) * sim_scale();  // m/s
+    work -= particles_.mass[i] * (particles_.acceleration[i] - scene_.solver.gravity).dot(v);
+  }
+  external_work_ += work * dt();
+}
+
+Real System::potential_energy() const {
+  Real e = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    e -= particles_.mass[i] * scene_.solver.gravity.dot(particles_.position[i] * sim_scale());
+  return e;
+}
 
 void System::integrate() {
   leapfrog_advance(particles_, dt(), sim_scale());

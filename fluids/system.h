@@ -68,6 +68,17 @@ class System {
   const std::vector<Vec3>& handle_anchor() const { return anchor_; }
   const std::vector<std::int32_t>& handle_of() const { return handle_of_; }
 
+  // --- loads and the energy budget (stats.csv) ---
+  // The force (N) the rest of the system exerts on the particles of handle h (their own
+  // weight excluded), from this step's accelerations: what a load cell in the handle reads.
+  Vec3 handle_load(std::size_t h) const;
+  // The force (N) the particles exert on collider c in their present state.
+  Vec3 collider_load(std::size_t c) const { return colliders_.load(particles_, c, dt()); }
+  // Work (J) the handles have done on the rest of the system so far.
+  Real external_work() const { return external_work_; }
+  // Gravitational potential energy (J): sum -m g . x, x in metres (uniform gravity only).
+  Real potential_energy() const;
+
  private:
   void update_neighbourhoods(bool may_reorder);
   void reorder_particles();
@@ -87,6 +98,7 @@ class System {
   void uniform_fluid_density();  // (AVX2 builds)
   void uniform_fluid_forces();   // (AVX2 builds)
   void integrate();
+  void account_handle_work();
   void emit();
   void drain();
   void particles_changed(const std::vector<Index>& old_to_new);
@@ -125,6 +137,7 @@ class System {
   bool pressure_active_ = false;  // some material takes part in SPH pressure
   bool all_in_pressure_ = false;  // every material takes part (no per-neighbour material test)
   bool uniform_viscosity_ = false;  // every material has the same viscosity
+  bool number_density_ = false;     // rho_i = m_i sum_j W_ij (see the constructor)
   // Particles are renumbered in cell order (memory locality) at the first rebuild of the
   // candidate lists at least this many steps after the last renumbering.
   static constexpr long kReorderEvery = 20;
@@ -134,6 +147,7 @@ class System {
   Real time_ = 0;
   long steps_ = 0;
   long emitted_ = 0, drained_ = 0;
+  Real external_work_ = 0;
   PhaseTimes times_;
 };
 

@@ -28,6 +28,7 @@ endfunction()
 
 sph_add_test_folder(common sph_common)
 sph_add_test_folder(fluids sph_fluids)
+sph_add_test_folder(elastic sph_elastic sph_runner)
 if(TARGET sph_runner)
   sph_add_test_folder(apps sph_runner)
 endif()

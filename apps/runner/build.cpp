@@ -7,12 +7,14 @@
 
 #include "common/fill.h"
 #include "common/particle_file.h"
+#include "elastic/elastic_solid.h"
 
 namespace sph {
 
 MaterialRegistry default_material_registry() {
   MaterialRegistry registry;
   register_fluid_kind(registry);
+  register_elastic_kind(registry);
   return registry;
 }
 
@@ -37,9 +39,16 @@ std::string where(const Scene& scene, const std::string& path) {
   return scene.source_path.empty() ? path : scene.source_path + ": " + path;
 }
 
-MaterialInfo material_info(const MaterialDesc& m) {
+MaterialInfo material_info(const MaterialDesc& m, const std::string& file) {
   if (m.kind == "fluid") return fluid_material_info(m.name, m.params);
-  throw InputError("", "materials." + m.name + ".kind: no builder for kind '" + m.kind + "'");
+  if (m.kind == "elastic") {
+    try {
+      return elastic_material_info(m.name, elastic_params(m.params, "materials." + m.name));
+    } catch (const InputError& e) {
+      throw InputError(file, e.what());
+    }
+  }
+  throw InputError(file, "materials." + m.name + ".kind: no builder for kind '" + m.kind + "'");
 }
 
 }  // namespace
@@ -48,7 +57,12 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
   const std::uint64_t budget = options.max_particles ? options.max_particles : default_max_particles();
   SystemSetup setup;
   setup.scene = scene;
-  for (const auto& m : scene.materials) setup.materials.push_back(material_info(m));
+  for (const auto& m : scene.materials) setup.materials.push_back(material_info(m, scene.source_path));
+  for (std::size_t e = 0; e < scene.emitters.size(); ++e)
+    if (scene.materials[scene.material_index(scene.emitters[e].material)].kind != "fluid")
+      throw InputError(scene.source_path, "emitters." + std::to_string(e) +
+                                              ".material: emitters make fluid only (an emitted solid would have "
+                                              "no reference neighbours)");
 
   // Check the budget before allocating anything, with the bounding-box bound on each body's
   // count (at most a few times the exact count for compact shapes); the exact total is
@@ -71,6 +85,7 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
 
   ParticleSet& p = setup.particles;
   std::vector<Real> spacing_of;  // per particle: the spacing its mass is calibrated for
+  std::vector<std::int32_t> body_of;  // per particle: the body it came from
   for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
     const BodyDesc& body = scene.bodies[b];
     const std::string path = "bodies." + std::to_string(b);
@@ -81,6 +96,7 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
       for (const auto& x : points) {
         p.add(x, body.velocity, 0, body_material);
         spacing_of.push_back(body.spacing);
+        body_of.push_back(static_cast<std::int32_t>(b));
       }
     } else {
       io::ParticleFileData data;
@@ -110,6 +126,7 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
                                                    where(scene, "domain") + ")");
         p.add(x, body.velocity, 0, mat);
         spacing_of.push_back(body.spacing);
+        body_of.push_back(static_cast<std::int32_t>(b));
       }
       for (const auto& [name, values] : data.attributes)
         for (std::size_t k = 0; k < values.size(); ++k) p.attributes[name][first + k] = values[k];
@@ -148,7 +165,19 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
     setup.emitter_mass.push_back(
         lattice_mass(setup.materials[scene.material_index(e.material)].rest_density, e.spacing * scale, h));
 
-  return std::make_unique<System>(std::move(setup));
+  // The elastic material plugs in only when some particle is elastic.
+  std::vector<std::optional<ElasticParams>> elastic(scene.materials.size());
+  bool any_elastic = false;
+  for (std::size_t m = 0; m < scene.materials.size(); ++m)
+    if (scene.materials[m].kind == "elastic")
+      elastic[m] = elastic_params(scene.materials[m].params, "materials." + scene.materials[m].name);
+  for (auto m : p.material)
+    if (elastic[m]) any_elastic = true;
+
+  auto system = std::make_unique<System>(std::move(setup));
+  if (any_elastic)
+    system->add_extension(std::make_unique<ElasticSolid>(*system, std::move(elastic), body_of, spacing_of));
+  return system;
 }
 
 }  // namespace sph

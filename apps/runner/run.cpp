@@ -137,8 +137,10 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
   std::vector<std::pair<double, std::string>> pvd_entries;
   std::ofstream stats(dir / "stats.csv");
   stats << "step,time,dt,particles,kinetic_energy,elastic_energy,max_speed,broken_pairs,disks,pieces,emitted,drained,"
-           "ms_step";
+           "ms_step,potential_energy,external_work,dissipated";
   for (const auto& probe : scene.probes) stats << ',' << probe.name << "_x," << probe.name << "_y," << probe.name << "_z";
+  for (const auto& h : scene.handles) stats << ',' << h.name << "_fx," << h.name << "_fy," << h.name << "_fz";
+  for (const auto& c : scene.colliders) stats << ',' << c.name << "_fx," << c.name << "_fy," << c.name << "_fz";
   stats << '\n';
   stats.precision(17);
 
@@ -160,7 +162,8 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     stats << system.step_count() << ',' << system.time() << ',' << system.dt() << ',' << p.size() << ','
           << kinetic_energy(p) << ',' << stat("elastic_energy") << ',' << max_speed(p) << ','
           << stat("broken_pairs") << ',' << stat("disks") << ',' << stat("pieces") << ',' << system.particles_emitted()
-          << ',' << system.particles_drained() << ',' << (steps_since_row ? ms_since_row / steps_since_row : 0.0);
+          << ',' << system.particles_drained() << ',' << (steps_since_row ? ms_since_row / steps_since_row : 0.0)
+          << ',' << system.potential_energy() << ',' << system.external_work() << ',' << stat("dissipated");
     for (ParticleId id : probe_id) {
       const auto it = std::find(p.id.begin(), p.id.end(), id);
       if (it == p.id.end()) {
@@ -170,6 +173,9 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
         stats << ',' << x.x() << ',' << x.y() << ',' << x.z();
       }
     }
+    auto write_force = [&](const Vec3& f) { stats << ',' << f.x() << ',' << f.y() << ',' << f.z(); };
+    for (std::size_t h = 0; h < scene.handles.size(); ++h) write_force(system.handle_load(h));
+    for (std::size_t c = 0; c < scene.colliders.size(); ++c) write_force(system.collider_load(c));
     stats << '\n';
     stats.flush();
     ms_since_row = 0;

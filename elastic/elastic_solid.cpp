@@ -1,0 +1,351 @@
+#include "elastic/elastic_solid.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <numeric>
+
+#include "common/kernels.h"
+#include "elastic/rotation.h"
+#include "fluids/system.h"
+
+namespace sph {
+
+namespace {
+Mat3 symmetric_part(const Mat3& m) { return 0.5 * (m + m.transpose()); }
+
+// Hooke's law sigma = lambda tr(eps) I + 2 mu eps.
+Mat3 hooke(const ElasticParams& e, const Mat3& eps) {
+  return e.lame_lambda() * eps.trace() * Mat3::Identity() + 2 * e.lame_mu() * eps;
+}
+
+// Eigenvalues of B below this fraction of the largest count as zero in the pseudo-inverse
+// (a single-layer sheet has an exact zero across the sheet; an edge particle's weak
+// direction would otherwise amplify noise into large forces).
+constexpr Real kCorrectionRankTolerance = 1e-3;
+}  // namespace
+
+ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<ElasticParams>> params,
+                           const std::vector<std::int32_t>& body_of, const std::vector<Real>& spacing_of)
+    : params_(std::move(params)) {
+  const ParticleSet& p = system.particles();
+  const Real scale = system.sim_scale();
+  slot_of_.assign(p.size(), -1);
+  std::vector<std::int32_t> group;
+  std::vector<ParticleId> ids;
+  int cap = -1;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto& e = params_[p.material[i]];
+    if (!e) continue;
+    slot_of_[i] = static_cast<Index>(particle_.size());
+    particle_.push_back(static_cast<Index>(i));
+    material_.push_back(p.material[i]);
+    reference_.push_back(p.position[i] * scale);
+    volume_.push_back(p.mass[i] / e->density);
+    mass_.push_back(p.mass[i]);
+    support_.push_back(spacing_of.empty() ? system.smoothing_radius()
+                                          : e->kernel_support * spacing_of[i] * scale);
+    group.push_back(body_of.empty() ? 0 : body_of[i]);
+    ids.push_back(p.id[i]);
+    // One cap for the whole scene: the largest asked for ("all" wins).
+    cap = (cap == 0 || e->neighbour_cap == 0) ? 0 : std::max(cap, e->neighbour_cap);
+  }
+  // Pairs within the smaller support of their two ends (bodies have one spacing, so within
+  // a body it is the particle's own unless materials of different supports share it).
+  const Real largest_support = support_.empty() ? 0 : *std::max_element(support_.begin(), support_.end());
+  pairs_ = build_reference_pairs(reference_, group, ids, largest_support, std::max(cap, 0), support_);
+  const std::size_t n = particle_.size();
+  reference4_.resize(n);
+  for (std::size_t s = 0; s < n; ++s) reference4_[s] << reference_[s], 0;
+  current_.assign(n, Vec4::Zero());
+  velocity_.assign(n, Vec4::Zero());
+  rotation_.assign(n, Mat3::Identity());
+  strain_.assign(n, Mat3::Zero());
+  stress_.assign(n, Mat3::Zero());
+  stress_term_.assign(n, Mat43::Zero());
+  hourglass_predictor_.assign(n, Mat43::Identity());
+  energy_.assign(n, 0);
+  damping_power_.assign(n, 0);
+  strain_rate_.assign(n, 0);
+  for (const auto& e : params_)
+    if (e && e->hourglass > 0) any_hourglass_ = true;
+  compute_kernel_data();
+  compute_corrections();
+}
+
+void ElasticSolid::compute_kernel_data() {
+  pair_w_.resize(pairs_.pairs.size());
+  pair_dw_.resize(pairs_.pairs.size());
+  pair_hourglass_.resize(pairs_.pairs.size());
+  for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
+    const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
+    const Vec3 X = reference_[b] - reference_[a];
+    const Real r = X.norm();
+    const CubicSplineKernel kernel(std::min(support_[a], support_[b]));
+    pair_w_[k] = kernel.value(r);
+    pair_dw_[k] = r > 0 ? kernel.gradient(X, r).dot(X) / (r * r) : 0;  // W'(r) / r
+    pair_hourglass_[k] = r > 0 ? pair_w_[k] / (r * r) : 0;              // W / |X_ji|^2
+  }
+}
+
+// L_i = (sum_j V_j grad_i W_ij X_ji^T)^-1 (NOTES.md; our addition to Becker), a
+// pseudo-inverse where singular. With grad_i W_ij = (W'/r) (X_i - X_j) the sum is the
+// symmetric B = -sum_j V_j (W'/r) X_ji X_ji^T.
+void ElasticSolid::compute_corrections() {
+  const Index n = static_cast<Index>(particle_.size());
+  correction_.assign(n, Mat3::Identity());
+  reference_projector_.assign(n, Mat3::Zero());
+#pragma omp parallel for schedule(dynamic, 256)
+  for (Index s = 0; s < n; ++s) {
+    Mat3 B = Mat3::Zero();
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+      const Vec3 X = reference_[t] - reference_[s];
+      B -= (volume_[t] * pair_dw_[pk]) * X * X.transpose();
+    }
+    if (!params_of(s).kernel_correction) {
+      reference_projector_[s] = B;  // with L = I
+      continue;
+    }
+    Eigen::SelfAdjointEigenSolver<Mat3> eig(B);
+    const Vec3 lambda = eig.eigenvalues();
+    const Real largest = lambda.cwiseAbs().maxCoeff();
+    Mat3 inverse = Mat3::Zero();
+    for (int c = 0; c < 3; ++c)
+      if (largest > 0 && lambda[c] > kCorrectionRankTolerance * largest)
+        inverse += (1 / lambda[c]) * eig.eigenvectors().col(c) * eig.eigenvectors().col(c).transpose();
+    correction_[s] = inverse;
+    reference_projector_[s] = B * inverse.transpose();
+  }
+}
+
+void ElasticSolid::update_state(System& system) {
+  const ParticleSet& p = system.particles();
+  const Real scale = system.sim_scale();
+  const Index n = static_cast<Index>(particle_.size());
+  // Positions (metres) and velocities gathered into slot order, padded to four lanes so
+  // that the pair sweeps below run on whole AVX registers.
+#pragma omp parallel for schedule(static)
+  for (Index s = 0; s < n; ++s) {
+    const Index i = particle_[s];
+    current_[s] << p.position[i] * scale, 0;
+    velocity_[s] << p.velocity_eval[i], 0;
+  }
+  long fallbacks = 0;
+#pragma omp parallel for schedule(dynamic, 128) reduction(+ : fallbacks)
+  for (Index s = 0; s < n; ++s) {
+    const ElasticParams& e = params_of(s);
+    // One sweep over the pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
+    // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
+    // v_ji. The corotated gradient (Becker eq. 8) grad u = sum_j V_j (R^T x_ji - X_ji) g_ij^T,
+    // with the corrected gradient g_ij = L_i grad_i W_ij = -(W'/r) L_i X_ji, is then
+    // -R^T C_x L^T - B L^T, where B L^T (the identity, or the projector of a pseudo-inverse)
+    // was kept from the reference state.
+    const Vec4 xi = current_[s], vi = velocity_[s], Xi = reference4_[s];
+    Mat43 A = Mat43::Zero(), Cx = Mat43::Zero(), Cv = Mat43::Zero();
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+      const Vec4 X = reference4_[t] - Xi;
+      const Vec4 xm = (mass_[t] * pair_w_[pk]) * (current_[t] - xi);
+      const Real c = volume_[t] * pair_dw_[pk];
+      const Vec4 xc = c * (current_[t] - xi), vc = c * (velocity_[t] - vi);
+      for (int col = 0; col < 3; ++col) {
+        A.col(col) += X[col] * xm;
+        Cx.col(col) += X[col] * xc;
+        Cv.col(col) += X[col] * vc;
+      }
+    }
+    const RotationResult rot = extract_rotation(A.topRows<3>(), rotation_[s]);
+    if (rot.used_svd) ++fallbacks;
+    const Mat3& R = rot.rotation;
+    const Mat3& L = correction_[s];
+    const Mat3 grad_u = -(R.transpose() * Cx.topRows<3>()) * L.transpose() - reference_projector_[s];
+    const Mat3 grad_v = -(R.transpose() * Cv.topRows<3>()) * L.transpose();
+    const Mat3 eps = symmetric_part(grad_u), eps_rate = symmetric_part(grad_v);
+    const Mat3 sigma_elastic = hooke(e, eps);
+    const Mat3 sigma_damping = e.damping_time > 0 ? Mat3(e.damping_time * hooke(e, eps_rate)) : Mat3::Zero();
+    const Mat3 sigma = sigma_elastic + sigma_damping;
+    rotation_[s] = R;
+    strain_[s] = eps;
+    stress_[s] = sigma;
+    stress_term_[s] << R * sigma * L, Eigen::RowVector3d::Zero();
+    hourglass_predictor_[s] << R * (Mat3::Identity() + grad_u + e.damping_time * grad_v), Eigen::RowVector3d::Zero();
+    energy_[s] = 0.5 * volume_[s] * (eps.cwiseProduct(sigma_elastic)).sum();
+    damping_power_[s] = volume_[s] * (eps_rate.cwiseProduct(sigma_damping)).sum();
+    strain_rate_[s] = eps_rate.norm();
+  }
+  svd_fallbacks_ += fallbacks;
+  Real power = 0;  // serial, in slot order: the same bits at any thread count
+  for (Index s = 0; s < n; ++s) power += damping_power_[s];
+  dissipated_ += power * system.dt();
+}
+
+void ElasticSolid::accumulate_forces(System& system) {
+  ParticleSet& p = system.particles();
+  const Index n = static_cast<Index>(particle_.size());
+#pragma omp parallel for schedule(dynamic, 128)
+  for (Index s = 0; s < n; ++s) {
+    const ElasticParams& ei = params_of(s);
+    const Vec4 xi = current_[s], vi = velocity_[s], Xi = reference4_[s];
+    const Mat43& Qi = stress_term_[s];
+    Vec4 elastic = Vec4::Zero(), hourglass = Vec4::Zero();
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+      const Vec4 X = reference4_[t] - Xi;
+      // f_i = -V_i sum_j V_j (W'/r) (Q_i + Q_j) X_ji, Q = R sigma L: minus the gradient of
+      // sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered
+      // over the symmetric pairs; the pair's two terms are exact negatives of each other.
+      const Mat43 Q = Qi + stress_term_[t];
+      elastic -= (volume_[t] * pair_dw_[pk]) * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
+      if (!any_hourglass_) continue;
+      // Ganzenmuller 2015 eq. 19: the error of predicting x_ji from each end's deformation
+      // gradient, along the pair, pushed back by a spring scaled like E. Its rate (the same
+      // prediction for velocities) is damped with the material's damping time, so hourglass
+      // modes, which have no strain rate, are damped too.
+      const Vec4 x = current_[t] - xi;
+      const Real len = x.norm();
+      if (!(len > 0)) continue;
+      const ElasticParams& ej = params_of(t);
+      // With P = F + t_d R grad v, each end's error along the pair, damping included, is
+      // (P X_ji - x_ji - t_d v_ji) . dir.
+      const Vec4 dir = x / len, v = velocity_[t] - vi;
+      const Mat43 &Pi = hourglass_predictor_[s], &Pj = hourglass_predictor_[t];
+      const Vec4 PiX = Pi.col(0) * X[0] + Pi.col(1) * X[1] + Pi.col(2) * X[2];
+      const Vec4 PjX = Pj.col(0) * X[0] + Pj.col(1) * X[1] + Pj.col(2) * X[2];
+      const Real di = (PiX - x - ei.damping_time * v).dot(dir);
+      const Real dj = (PjX - x - ej.damping_time * v).dot(dir);
+      const Real stiffness = ei.hourglass * ei.youngs_modulus * di + ej.hourglass * ej.youngs_modulus * dj;
+      hourglass -= (0.5 * volume_[t] * pair_hourglass_[pk] * stiffness) * dir;
+    }
+    p.acceleration[particle_[s]] += (volume_[s] / mass_[s]) * (elastic + hourglass).head<3>();
+  }
+}
+
+void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) {
+  const Index n = static_cast<Index>(particle_.size());
+  // Surviving slots, in their particles' new order.
+  std::vector<std::pair<Index, Index>> kept;  // (new particle, old slot)
+  for (Index s = 0; s < n; ++s) {
+    const Index np = particle_[s] < static_cast<Index>(old_to_new.size()) ? old_to_new[particle_[s]] : -1;
+    if (np >= 0) kept.emplace_back(np, s);
+  }
+  std::sort(kept.begin(), kept.end());
+  const bool removed = static_cast<Index>(kept.size()) != n;
+  std::vector<Index> new_slot(n, -1);
+  for (std::size_t k = 0; k < kept.size(); ++k) new_slot[kept[k].second] = static_cast<Index>(k);
+
+  auto permute = [&](auto& v) {
+    std::remove_reference_t<decltype(v)> out(kept.size());
+    for (std::size_t k = 0; k < kept.size(); ++k) out[k] = v[kept[k].second];
+    v.swap(out);
+  };
+  permute(material_);
+  permute(reference_);
+  permute(reference4_);
+  permute(current_);
+  permute(velocity_);
+  permute(volume_);
+  permute(mass_);
+  permute(support_);
+  permute(correction_);
+  permute(reference_projector_);
+  permute(rotation_);
+  permute(strain_);
+  permute(stress_);
+  permute(stress_term_);
+  permute(hourglass_predictor_);
+  permute(energy_);
+  permute(damping_power_);
+  permute(strain_rate_);
+  particle_.resize(kept.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) particle_[k] = kept[k].first;
+  slot_of_.assign(new_size, -1);
+  for (std::size_t k = 0; k < kept.size(); ++k) slot_of_[particle_[k]] = static_cast<Index>(k);
+
+  // Pairs keep their ids (and so every particle's summation order) unless an end is gone.
+  std::vector<ElasticPair> pairs;
+  std::vector<Real> w, dw, hg;
+  pairs.reserve(pairs_.pairs.size());
+  for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
+    const Index a = new_slot[pairs_.pairs[k].a], b = new_slot[pairs_.pairs[k].b];
+    if (a < 0 || b < 0) continue;
+    pairs.push_back({a, b});
+    w.push_back(pair_w_[k]);
+    dw.push_back(pair_dw_[k]);
+    hg.push_back(pair_hourglass_[k]);
+  }
+  pairs_.pairs.swap(pairs);
+  pair_w_.swap(w);
+  pair_dw_.swap(dw);
+  pair_hourglass_.swap(hg);
+  pairs_.rebuild_lists(particle_.size());
+  if (removed) compute_corrections();
+}
+
+Real ElasticSolid::principal_stress(Index slot, Vec3* direction) const {
+  Eigen::SelfAdjointEigenSolver<Mat3> eig(stress_[slot]);
+  if (direction) *direction = rotation_[slot] * eig.eigenvectors().col(2);  // eigenvalues ascend
+  return eig.eigenvalues()[2];
+}
+
+Real ElasticSolid::elastic_energy() const {
+  Real e = 0;
+  for (Real v : energy_) e += v;
+  return e;
+}
+
+long ElasticSolid::pieces() const {
+  const std::size_t n = particle_.size();
+  std::vector<Index> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](Index x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& pr : pairs_.pairs) {
+    const Index a = find(pr.a), b = find(pr.b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<int> size(n, 0);
+  for (std::size_t s = 0; s < n; ++s) ++size[find(static_cast<Index>(s))];
+  long count = 0;
+  for (std::size_t s = 0; s < n; ++s)
+    if (size[s] >= 2) ++count;
+  return count;
+}
+
+void ElasticSolid::add_statistics(const System&, StatisticsMap& out) const {
+  out["elastic_energy"] = elastic_energy();
+  out["dissipated"] += dissipated_;
+  out["pieces"] = static_cast<double>(pieces());
+  out["elastic_pairs"] = static_cast<double>(pairs_.pairs.size());
+  out["svd_fallbacks"] = static_cast<double>(svd_fallbacks_);
+}
+
+void ElasticSolid::add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const {
+  const std::size_t n = system.particles().size();
+  ExtensionArray diag{"stress_diagonal", 3, std::vector<double>(3 * n, 0.0)};   // xx, yy, zz
+  ExtensionArray shear{"stress_shear", 3, std::vector<double>(3 * n, 0.0)};     // yz, xz, xy
+  ExtensionArray principal{"principal_stress", 1, std::vector<double>(n, 0.0)};
+  ExtensionArray direction{"principal_direction", 3, std::vector<double>(3 * n, 0.0)};
+  ExtensionArray rate{"strain_rate", 1, std::vector<double>(n, 0.0)};
+  for (std::size_t s = 0; s < particle_.size(); ++s) {
+    const Index i = particle_[s];
+    // Stress in the world frame: R sigma R^T (sigma lives in the corotated frame).
+    const Mat3 world = rotation_[s] * stress_[s] * rotation_[s].transpose();
+    for (int c = 0; c < 3; ++c) diag.values[3 * i + c] = world(c, c);
+    shear.values[3 * i + 0] = world(1, 2);
+    shear.values[3 * i + 1] = world(0, 2);
+    shear.values[3 * i + 2] = world(0, 1);
+    Vec3 d;
+    principal.values[i] = principal_stress(static_cast<Index>(s), &d);
+    for (int c = 0; c < 3; ++c) direction.values[3 * i + c] = d[c];
+    rate.values[i] = strain_rate_[s];
+  }
+  out.push_back(std::move(diag));
+  out.push_back(std::move(shear));
+  out.push_back(std::move(principal));
+  out.push_back(std::move(direction));
+  out.push_back(std::move(rate));
+}
+
+}  // namespace sph

@@ -1,0 +1,96 @@
+// The elastic material in the unified step: Becker, Ihmsen, Teschner 2009, "Corotated SPH
+// for deformable solids", with symmetric reference pairs, optional kernel-gradient
+// correction, Kelvin-Voigt damping and hourglass stabilisation (Ganzenmuller 2015).
+//
+// Notation (NOTES.md): X reference positions, x current ones (metres), x_ji = x_j - x_i,
+// V_j = m_j / rho_0 rest volumes, W the cubic spline of support h evaluated at the
+// reference distance |X_ji|, L_i the kernel-gradient correction (identity when off).
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "elastic/elastic_material.h"
+#include "elastic/reference_pairs.h"
+#include "fluids/extension.h"
+
+namespace sph {
+
+using Vec4 = Eigen::Matrix<Real, 4, 1>;   // a Vec3 padded to one AVX register
+using Mat43 = Eigen::Matrix<Real, 4, 3>;  // a Mat3 with padded columns
+
+class ElasticSolid : public Extension {
+ public:
+  // params[m]: the parameters of material m when it is elastic. body_of: per particle, the
+  // body it was filled from (reference pairs never join two bodies); spacing_of: its body's
+  // particle spacing (scene units), which sets its kernel support. Empty: one body, and the
+  // support is the system's h.
+  ElasticSolid(const System& system, std::vector<std::optional<ElasticParams>> params,
+               const std::vector<std::int32_t>& body_of = {}, const std::vector<Real>& spacing_of = {});
+
+  std::string name() const override { return "elastic"; }
+  void update_state(System& system) override;
+  void accumulate_forces(System& system) override;
+  void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
+  void add_statistics(const System& system, StatisticsMap& out) const override;
+  void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
+
+  // --- state, per elastic slot (slots follow particle order) ---
+  std::size_t slots() const { return particle_.size(); }
+  Index particle(Index slot) const { return particle_[slot]; }
+  Index slot_of(Index particle) const { return slot_of_[particle]; }  // -1: not elastic
+  const ReferencePairs& pairs() const { return pairs_; }
+  const Vec3& reference_position(Index slot) const { return reference_[slot]; }  // metres
+  const Mat3& rotation(Index slot) const { return rotation_[slot]; }
+  const Mat3& strain(Index slot) const { return strain_[slot]; }   // corotated frame
+  const Mat3& stress(Index slot) const { return stress_[slot]; }   // corotated frame, Pa (damping included)
+  const Mat3& correction(Index slot) const { return correction_[slot]; }
+  Real strain_rate(Index slot) const { return strain_rate_[slot]; }  // |sym grad v|, 1/s
+  // Largest principal stress (Pa) and its unit direction in the current frame (R applied).
+  Real principal_stress(Index slot, Vec3* direction = nullptr) const;
+
+  Real elastic_energy() const;      // J: sum V_i eps_i : C : eps_i / 2
+  Real dissipated() const { return dissipated_; }  // J: work of the damping stress so far
+  long svd_fallbacks() const { return svd_fallbacks_; }
+  // Connected components of at least two particles in the pair graph.
+  long pieces() const;
+
+ private:
+  void compute_kernel_data();
+  void compute_corrections();
+  const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
+
+  std::vector<std::optional<ElasticParams>> params_;  // per material
+  ReferencePairs pairs_;
+  std::vector<Real> pair_w_;   // W(|X_ji|) per pair
+  std::vector<Real> pair_dw_;  // W'(|X_ji|) / |X_ji| per pair (negative)
+  std::vector<Real> pair_hourglass_;  // W(|X_ji|) / |X_ji|^2 per pair
+
+  std::vector<Index> particle_;       // slot -> particle index
+  std::vector<Index> slot_of_;        // particle index -> slot or -1
+  std::vector<std::int32_t> material_;  // material index of each slot
+  std::vector<Vec3> reference_;       // X, metres
+  std::vector<Vec4> reference4_;      // X, padded
+  std::vector<Vec4> current_;         // x (metres) and v of this step, padded
+  std::vector<Vec4> velocity_;
+  std::vector<Real> volume_;          // V = m / rho_0
+  std::vector<Real> mass_;
+  std::vector<Real> support_;         // kernel support radius, metres
+  std::vector<Mat3> correction_;      // L
+  std::vector<Mat3> reference_projector_;  // B L^T, B = sum_j V_j grad_i W_ij X_ji^T (the identity when L = B^-1)
+  std::vector<Mat3> rotation_;        // R (also the warm start of the next step)
+  std::vector<Mat3> strain_, stress_;
+  std::vector<Mat43> stress_term_;    // Q = R sigma L, what a neighbour's force reads
+  // P = R (I + grad u + t_d grad v): the deformation gradient F = R (I + grad u) and, times
+  // the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
+  // with it.
+  std::vector<Mat43> hourglass_predictor_;
+  std::vector<Real> energy_;          // V eps : C : eps / 2
+  std::vector<Real> damping_power_;   // V sigma_damping : d eps/dt
+  std::vector<Real> strain_rate_;
+  Real dissipated_ = 0;
+  long svd_fallbacks_ = 0;
+  bool any_hourglass_ = false;
+};
+
+}  // namespace sph
