@@ -118,6 +118,64 @@ void ElasticSolid::compute_corrections() {
   }
 }
 
+ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v,
+                                                const Mat3& warm_start) const {
+  const ElasticParams& e = params_of(s);
+  // One sweep over the pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
+  // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
+  // v_ji. The corotated gradient (Becker eq. 8) grad u = sum_j V_j (R^T x_ji - X_ji) g_ij^T,
+  // with the corrected gradient g_ij = L_i grad_i W_ij = -(W'/r) L_i X_ji, is then
+  // -R^T C_x L^T - B L^T, where B L^T (the identity, or the projector of a pseudo-inverse)
+  // was kept from the reference state.
+  const Vec4 xi = x[s], vi = v[s], Xi = reference4_[s];
+  Mat43 A = Mat43::Zero(), Cx = Mat43::Zero(), Cv = Mat43::Zero();
+  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+    const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+    const Vec4 X = reference4_[t] - Xi;
+    const Vec4 xm = (mass_[t] * pair_w_[pk]) * (x[t] - xi);
+    const Real c = volume_[t] * pair_dw_[pk];
+    const Vec4 xc = c * (x[t] - xi), vc = c * (v[t] - vi);
+    for (int col = 0; col < 3; ++col) {
+      A.col(col) += X[col] * xm;
+      Cx.col(col) += X[col] * xc;
+      Cv.col(col) += X[col] * vc;
+    }
+  }
+  SlotState st;
+  const RotationResult rot = extract_rotation(A.topRows<3>(), warm_start);
+  st.used_svd = rot.used_svd;
+  st.rotation = rot.rotation;
+  const Mat3& R = rot.rotation;
+  const Mat3& L = correction_[s];
+  st.grad_u = -(R.transpose() * Cx.topRows<3>()) * L.transpose() - reference_projector_[s];
+  st.grad_v = -(R.transpose() * Cv.topRows<3>()) * L.transpose();
+  st.strain = symmetric_part(st.grad_u);
+  const Mat3 eps_rate = symmetric_part(st.grad_v);
+  const Mat3 sigma_elastic = hooke(e, st.strain);
+  const Mat3 sigma_damping = e.damping_time > 0 ? Mat3(e.damping_time * hooke(e, eps_rate)) : Mat3::Zero();
+  st.stress = sigma_elastic + sigma_damping;
+  st.energy = 0.5 * volume_[s] * (st.strain.cwiseProduct(sigma_elastic)).sum();
+  st.damping_power = volume_[s] * (eps_rate.cwiseProduct(sigma_damping)).sum();
+  st.strain_rate = eps_rate.norm();
+  return st;
+}
+
+Real ElasticSolid::present_elastic_energy(const System& system) const {
+  const ParticleSet& p = system.particles();
+  const Index n = static_cast<Index>(particle_.size());
+  std::vector<Vec4> x(n), v(n);
+  for (Index s = 0; s < n; ++s) {
+    x[s] << p.position[particle_[s]] * system.sim_scale(), 0;
+    v[s] << p.velocity_eval[particle_[s]], 0;
+  }
+  std::vector<Real> energy(n);
+#pragma omp parallel for schedule(dynamic, 128)
+  for (Index s = 0; s < n; ++s) energy[s] = evaluate(s, x, v, rotation_[s]).energy;
+  Real sum = 0;  // serial, in slot order
+  for (Real e : energy) sum += e;
+  return sum;
+}
+
 void ElasticSolid::update_state(System& system) {
   const ParticleSet& p = system.particles();
   const Real scale = system.sim_scale();
@@ -133,45 +191,18 @@ void ElasticSolid::update_state(System& system) {
   long fallbacks = 0;
 #pragma omp parallel for schedule(dynamic, 128) reduction(+ : fallbacks)
   for (Index s = 0; s < n; ++s) {
+    const SlotState st = evaluate(s, current_, velocity_, rotation_[s]);
+    if (st.used_svd) ++fallbacks;
     const ElasticParams& e = params_of(s);
-    // One sweep over the pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
-    // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
-    // v_ji. The corotated gradient (Becker eq. 8) grad u = sum_j V_j (R^T x_ji - X_ji) g_ij^T,
-    // with the corrected gradient g_ij = L_i grad_i W_ij = -(W'/r) L_i X_ji, is then
-    // -R^T C_x L^T - B L^T, where B L^T (the identity, or the projector of a pseudo-inverse)
-    // was kept from the reference state.
-    const Vec4 xi = current_[s], vi = velocity_[s], Xi = reference4_[s];
-    Mat43 A = Mat43::Zero(), Cx = Mat43::Zero(), Cv = Mat43::Zero();
-    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
-      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
-      const Vec4 X = reference4_[t] - Xi;
-      const Vec4 xm = (mass_[t] * pair_w_[pk]) * (current_[t] - xi);
-      const Real c = volume_[t] * pair_dw_[pk];
-      const Vec4 xc = c * (current_[t] - xi), vc = c * (velocity_[t] - vi);
-      for (int col = 0; col < 3; ++col) {
-        A.col(col) += X[col] * xm;
-        Cx.col(col) += X[col] * xc;
-        Cv.col(col) += X[col] * vc;
-      }
-    }
-    const RotationResult rot = extract_rotation(A.topRows<3>(), rotation_[s]);
-    if (rot.used_svd) ++fallbacks;
-    const Mat3& R = rot.rotation;
-    const Mat3& L = correction_[s];
-    const Mat3 grad_u = -(R.transpose() * Cx.topRows<3>()) * L.transpose() - reference_projector_[s];
-    const Mat3 grad_v = -(R.transpose() * Cv.topRows<3>()) * L.transpose();
-    const Mat3 eps = symmetric_part(grad_u), eps_rate = symmetric_part(grad_v);
-    const Mat3 sigma_elastic = hooke(e, eps);
-    const Mat3 sigma_damping = e.damping_time > 0 ? Mat3(e.damping_time * hooke(e, eps_rate)) : Mat3::Zero();
-    const Mat3 sigma = sigma_elastic + sigma_damping;
+    const Mat3& R = st.rotation;
     rotation_[s] = R;
-    strain_[s] = eps;
-    stress_[s] = sigma;
-    stress_term_[s] << R * sigma * L, Eigen::RowVector3d::Zero();
-    hourglass_predictor_[s] << R * (Mat3::Identity() + grad_u + e.damping_time * grad_v), Eigen::RowVector3d::Zero();
-    energy_[s] = 0.5 * volume_[s] * (eps.cwiseProduct(sigma_elastic)).sum();
-    damping_power_[s] = volume_[s] * (eps_rate.cwiseProduct(sigma_damping)).sum();
-    strain_rate_[s] = eps_rate.norm();
+    strain_[s] = st.strain;
+    stress_[s] = st.stress;
+    stress_term_[s] << R * st.stress * correction_[s], Eigen::RowVector3d::Zero();
+    hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
+    energy_[s] = st.energy;
+    damping_power_[s] = st.damping_power;
+    strain_rate_[s] = st.strain_rate;
   }
   svd_fallbacks_ += fallbacks;
   Real power = 0;  // serial, in slot order: the same bits at any thread count
@@ -313,8 +344,8 @@ long ElasticSolid::pieces() const {
   return count;
 }
 
-void ElasticSolid::add_statistics(const System&, StatisticsMap& out) const {
-  out["elastic_energy"] = elastic_energy();
+void ElasticSolid::add_statistics(const System& system, StatisticsMap& out) const {
+  out["elastic_energy"] = present_elastic_energy(system);
   out["dissipated"] += dissipated_;
   out["pieces"] = static_cast<double>(pieces());
   out["elastic_pairs"] = static_cast<double>(pairs_.pairs.size());

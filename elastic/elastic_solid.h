@@ -49,13 +49,23 @@ class ElasticSolid : public Extension {
   // Largest principal stress (Pa) and its unit direction in the current frame (R applied).
   Real principal_stress(Index slot, Vec3* direction = nullptr) const;
 
-  Real elastic_energy() const;      // J: sum V_i eps_i : C : eps_i / 2
+  Real elastic_energy() const;      // J: sum V_i eps_i : C : eps_i / 2, at the last update_state
+  // The same at the particles' present positions (after a step: the time of the kinetic
+  // energy), without changing any state. Written to stats.csv.
+  Real present_elastic_energy(const System& system) const;
   Real dissipated() const { return dissipated_; }  // J: work of the damping stress so far
   long svd_fallbacks() const { return svd_fallbacks_; }
   // Connected components of at least two particles in the pair graph.
   long pieces() const;
 
  private:
+  struct SlotState {
+    Mat3 rotation, grad_u, grad_v, strain, stress;
+    Real energy = 0, damping_power = 0, strain_rate = 0;
+    bool used_svd = false;
+  };
+  // Rotation, gradients, strain and stress of slot s at positions x and velocities v.
+  SlotState evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, const Mat3& warm_start) const;
   void compute_kernel_data();
   void compute_corrections();
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
