@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Rewrites the golden records tests/golden/<scene>.json for every scene in scenes/fluids/.
+# Rewrites the golden records tests/golden/<scene>.json for every scene in scenes/fluids/, and
+# tests/golden/elastic/<scene>.json for every scene in scenes/elastic/.
 #
 #   scripts/regenerate-goldens.sh [PATH_TO_SPH]      (default: build/apps/sph)
 #
@@ -32,10 +33,13 @@ steps_for() {
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$root/tests/golden"
+mkdir -p "$root/tests/golden/elastic"
 
-for scene in "$root"/scenes/fluids/*.json; do
+for scene in "$root"/scenes/fluids/*.json "$root"/scenes/elastic/*.json; do
   name="$(basename "$scene" .json)"
+  folder="$(basename "$(dirname "$scene")")"
+  golden_dir="$root/tests/golden"
+  [[ "$folder" == fluids ]] || golden_dir="$root/tests/golden/$folder"
   steps="$(steps_for "$name")"
   out="$work/$name"
   "$sph" run "$scene" --out "$out" --steps "$steps" --every "$steps" --threads 1 --quiet > "$work/$name.log" 2>&1 || {
@@ -45,8 +49,8 @@ for scene in "$root"/scenes/fluids/*.json; do
   }
   hash="$(sed -n 's/^ *"state_hash": *"\([0-9a-f]*\)".*/\1/p' "$out/summary.json")"
   [[ -n "$hash" ]] || { echo "regenerate-goldens: no state_hash in $out/summary.json" >&2; exit 1; }
-  tmp="$root/tests/golden/.$name.json.tmp"
-  awk -F, -v scene="scenes/fluids/$name.json" -v steps="$steps" -v hash="$hash" '
+  tmp="$golden_dir/.$name.json.tmp"
+  awk -F, -v scene="scenes/$folder/$name.json" -v steps="$steps" -v hash="$hash" '
     function quoted_row(    s, i, first) {
       s = "["; first = 1
       for (i = 1; i <= NF; ++i) {
@@ -66,6 +70,6 @@ for scene in "$root"/scenes/fluids/*.json; do
     { printf "%s\n    %s", (NR == 2 ? "" : ","), quoted_row() }
     END { printf "\n  ]\n}\n" }
   ' "$out/stats.csv" > "$tmp"
-  mv "$tmp" "$root/tests/golden/$name.json"
-  echo "tests/golden/$name.json: $steps steps, state_hash $hash"
+  mv "$tmp" "$golden_dir/$name.json"
+  echo "${golden_dir#$root/}/$name.json: $steps steps, state_hash $hash"
 done

@@ -50,6 +50,17 @@ TEST(Determinism, DamBreakIsBitwiseEqualWithOneAndTwoThreadsAndFromRunToRun) {
   EXPECT_EQ(hash(two), hash(again));
 }
 
+// Fluid and elastic in one scene: the elastic passes gather over pairs in pair-id order, so
+// renumbering and thread count change no bits.
+TEST(Determinism, JellyInPoolIsBitwiseEqualWithOneAndTwoThreads) {
+  TempDir dir("determinism_jelly");
+  const std::string scene = "scenes/elastic/jelly_in_pool.json", args = "--steps 200 --every 100";
+  const auto one = run_into(dir, "threads1", scene, 1, args);
+  const auto two = run_into(dir, "threads2", scene, 2, args);
+  ASSERT_TRUE(fs::exists(one / "frames/frame_000002.vtp"));
+  expect_bitwise_equal(one, two);
+}
+
 // Emitters draw random directions and start points: with the scene's seed they draw the same
 // numbers every run and with any thread count. The drain removes particles (compaction), so
 // this also covers reordering after removal.

@@ -20,12 +20,25 @@ constexpr const char* kHowToRegenerate =
     "  scripts/regenerate-goldens.sh build/apps/sph\n"
     "and say in the commit why the results changed (tests/golden/README.md).";
 
-std::vector<std::string> fluid_scenes() {
+// Scenes with golden records, as "FOLDER/NAME" (scenes/FOLDER/NAME.json). A fluid scene's
+// record is tests/golden/NAME.json, any other's tests/golden/FOLDER/NAME.json.
+std::vector<std::string> scenes_in(const std::string& folder) {
   std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(source_path("scenes/fluids")))
-    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
+  for (const auto& e : fs::directory_iterator(source_path("scenes/" + folder)))
+    if (e.path().extension() == ".json") names.push_back(folder + "/" + e.path().stem().string());
   std::sort(names.begin(), names.end());
   return names;
+}
+std::vector<std::string> fluid_scenes() { return scenes_in("fluids"); }
+std::vector<std::string> golden_scenes() {
+  auto all = scenes_in("fluids");
+  for (const auto& s : scenes_in("elastic")) all.push_back(s);
+  return all;
+}
+std::string golden_of(const std::string& scene) {
+  const auto slash = scene.find('/');
+  const std::string folder = scene.substr(0, slash), name = scene.substr(slash + 1);
+  return folder == "fluids" ? "tests/golden/" + name + ".json" : "tests/golden/" + folder + "/" + name + ".json";
 }
 
 std::vector<std::string> split(const std::string& line) {
@@ -38,12 +51,17 @@ std::vector<std::string> split(const std::string& line) {
 }
 
 TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
-  const auto scenes = fluid_scenes();
-  EXPECT_GE(scenes.size(), 6u);
-  for (const auto& name : scenes)
-    EXPECT_TRUE(fs::exists(source_path("tests/golden/" + name + ".json")))
-        << "scenes/fluids/" << name << ".json has no golden record tests/golden/" << name << ".json.\n"
+  EXPECT_GE(fluid_scenes().size(), 6u);
+  EXPECT_GE(scenes_in("elastic").size(), 5u);
+  for (const auto& scene : golden_scenes())
+    EXPECT_TRUE(fs::exists(source_path(golden_of(scene))))
+        << "scenes/" << scene << ".json has no golden record " << golden_of(scene) << ".\n"
         << kHowToRegenerate;
+  for (const auto& e : fs::directory_iterator(source_path("tests/golden/elastic"))) {
+    if (e.path().extension() != ".json") continue;
+    EXPECT_TRUE(fs::exists(source_path("scenes/elastic/" + e.path().filename().string())))
+        << "golden elastic/" << e.path().filename() << " has no scene in scenes/elastic/ (remove it)";
+  }
   for (const auto& e : fs::directory_iterator(source_path("tests/golden"))) {
     if (e.path().extension() != ".json") continue;
     EXPECT_TRUE(fs::exists(source_path("scenes/fluids/" + e.path().filename().string())))
@@ -54,15 +72,15 @@ TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
 class GoldenScene : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
-  const std::string name = GetParam();
-  const fs::path golden_path = source_path("tests/golden/" + name + ".json");
+  const std::string scene = GetParam(), name = scene.substr(scene.find('/') + 1);
+  const fs::path golden_path = source_path(golden_of(scene));
   if (!fs::exists(golden_path)) GTEST_SKIP() << "no golden (reported by EveryFluidSceneHasAGolden...)";
   const auto golden = nlohmann::json::parse(read_text(golden_path));
   const int steps = golden.at("steps").get<int>(), every = golden.at("every").get<int>();
   const int threads = golden.value("threads", 1);
 
   TempDir dir("golden_" + name);
-  const auto r = run_sph("run " + source_path("scenes/fluids/" + name + ".json") + " --out " + dir.str() +
+  const auto r = run_sph("run " + source_path("scenes/" + scene + ".json") + " --out " + dir.str() +
                          " --steps " + std::to_string(steps) + " --every " + std::to_string(every) +
                          " --threads " + std::to_string(threads) + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -102,13 +120,18 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   EXPECT_EQ(summary.at("state_hash").get<std::string>(), golden.at("state_hash").get<std::string>())
       << name << ": the final particle state (ids, positions, velocities) differs from the golden record.";
   if (HasFailure())
-    ADD_FAILURE() << name << ": differs from tests/golden/" << name << ".json (" << differences
+    ADD_FAILURE() << name << ": differs from " << golden_of(scene) << " (" << differences
                   << " stats cells differ).\n"
                   << kHowToRegenerate;
 }
 
-INSTANTIATE_TEST_SUITE_P(Goldens, GoldenScene, ::testing::ValuesIn(fluid_scenes()),
-                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Goldens, GoldenScene, ::testing::ValuesIn(golden_scenes()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           std::string n = info.param;
+                           if (n.rfind("fluids/", 0) == 0) return n.substr(7);
+                           std::replace(n.begin(), n.end(), '/', '_');
+                           return n;
+                         });
 
 }  // namespace
 }  // namespace sph::test
