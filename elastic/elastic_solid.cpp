@@ -63,7 +63,6 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   stress_.assign(n, Mat3::Zero());
   stress_term_.assign(n, Mat43::Zero());
   hourglass_predictor_.assign(n, Mat43::Identity());
-  energy_.assign(n, 0);
   damping_power_.assign(n, 0);
   strain_rate_.assign(n, 0);
   for (const auto& e : params_)
@@ -200,7 +199,6 @@ void ElasticSolid::update_state(System& system) {
     stress_[s] = st.stress;
     stress_term_[s] << R * st.stress * correction_[s], Eigen::RowVector3d::Zero();
     hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
-    energy_[s] = st.energy;
     damping_power_[s] = st.damping_power;
     strain_rate_[s] = st.strain_rate;
   }
@@ -284,7 +282,6 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(stress_);
   permute(stress_term_);
   permute(hourglass_predictor_);
-  permute(energy_);
   permute(damping_power_);
   permute(strain_rate_);
   particle_.resize(kept.size());
@@ -316,12 +313,6 @@ Real ElasticSolid::principal_stress(Index slot, Vec3* direction) const {
   Eigen::SelfAdjointEigenSolver<Mat3> eig(stress_[slot]);
   if (direction) *direction = rotation_[slot] * eig.eigenvectors().col(2);  // eigenvalues ascend
   return eig.eigenvalues()[2];
-}
-
-Real ElasticSolid::elastic_energy() const {
-  Real e = 0;
-  for (Real v : energy_) e += v;
-  return e;
 }
 
 long ElasticSolid::pieces() const {

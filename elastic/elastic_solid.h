@@ -49,9 +49,8 @@ class ElasticSolid : public Extension {
   // Largest principal stress (Pa) and its unit direction in the current frame (R applied).
   Real principal_stress(Index slot, Vec3* direction = nullptr) const;
 
-  Real elastic_energy() const;      // J: sum V_i eps_i : C : eps_i / 2, at the last update_state
-  // The same at the particles' present positions (after a step: the time of the kinetic
-  // energy), without changing any state. Written to stats.csv.
+  // J: sum V_i eps_i : C : eps_i / 2 at the particles' present positions (after a step: the
+  // time of the kinetic energy), without changing any state. Written to stats.csv.
   Real present_elastic_energy(const System& system) const;
   Real dissipated() const { return dissipated_; }  // J: work of the damping stress so far
   long svd_fallbacks() const { return svd_fallbacks_; }
@@ -95,7 +94,6 @@ class ElasticSolid : public Extension {
   // the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
   // with it.
   std::vector<Mat43> hourglass_predictor_;
-  std::vector<Real> energy_;          // V eps : C : eps / 2
   std::vector<Real> damping_power_;   // V sigma_damping : d eps/dt
   std::vector<Real> strain_rate_;
   Real dissipated_ = 0;

@@ -88,7 +88,10 @@ TEST(ElasticForces, SymmetricPairsAreTheUnionOfBothCappedDirections) {
     if (count > 20) ++asymmetric;  // chosen by others beyond its own 20
     for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
       const Index pk = pairs.pair_ids[k], t = pairs.other(pk, static_cast<Index>(s));
-      if (k > pairs.offset[s]) EXPECT_LT(pairs.pair_ids[k - 1], pk);  // ascending pair ids
+      EXPECT_EQ(pairs.other_slot[k], t);  // the list's other end is the pair's
+      if (k > pairs.offset[s]) {
+        EXPECT_LT(pairs.pair_ids[k - 1], pk);  // ascending pair ids
+      }
       EXPECT_LT((solid.reference_position(t) - solid.reference_position(static_cast<Index>(s))).norm(), h);
       // The other end reaches the same pair.
       bool found = false;
