@@ -33,6 +33,7 @@ string(REPLACE ";" " " SPH_FLAGS_STRING "${SPH_FP_FLAGS}")
 add_subdirectory(common)
 add_subdirectory(fluids)
 add_subdirectory(elastic)
+add_subdirectory(fracture)
 
 if(SPH_BUILD_APPS)
   find_package(CLI11 REQUIRED)

@@ -7,7 +7,7 @@ add_library(sph::runner ALIAS sph_runner)
 target_include_directories(sph_runner PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>
   $<INSTALL_INTERFACE:include/sph>)
-target_link_libraries(sph_runner PUBLIC sph_fluids sph_elastic PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+target_link_libraries(sph_runner PUBLIC sph_fluids sph_elastic sph_fracture PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 set_target_properties(sph_runner PROPERTIES PUBLIC_HEADER "${SPH_RUNNER_HEADERS}")
 
 # Version information recorded by `sph --version` and summary.json.

@@ -1,5 +1,5 @@
 # Installation and the CMake package config: `find_package(sph)` gives sph::common,
-# sph::fluids, sph::elastic, sph::runner (and the sph::sph executable). Public headers go under
+# sph::fluids, sph::elastic, sph::fracture, sph::runner (and the sph::sph executable). Public headers go under
 # <prefix>/include/sph/<folder>, so `#include "common/kernels.h"` works with the include
 # directory <prefix>/include/sph that the exported targets carry.
 include(GNUInstallDirs)
@@ -10,7 +10,7 @@ set(SPH_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/sph CACHE STRING
 
 # target -> (exported name, header folder). Targets that a build option left out are skipped.
 set(_sph_installed_libs)
-foreach(_entry IN ITEMS "sph_common:common" "sph_fluids:fluids" "sph_elastic:elastic" "sph_runner:runner")
+foreach(_entry IN ITEMS "sph_common:common" "sph_fluids:fluids" "sph_elastic:elastic" "sph_fracture:fracture" "sph_runner:runner")
   string(REPLACE ":" ";" _entry "${_entry}")
   list(GET _entry 0 _target)
   list(GET _entry 1 _folder)

@@ -75,9 +75,13 @@ struct BodyDesc {
   Vec3 velocity = Vec3::Zero();        // initial, m/s
 };
 
-struct RegionDesc {  // reassigns the material of the particles inside, in scene order
+// Reassigns the material of the particles inside and/or sets per-particle attributes on them
+// (e.g. "rigidity", "tear_threshold": the maps a material's consumer reads, overriding the
+// material's value, as a particle file's columns of the same names do), in scene order.
+struct RegionDesc {
   Shape shape;
-  std::string material;
+  std::string material;                         // "" keeps the material
+  std::vector<std::pair<std::string, Real>> attributes;
 };
 
 struct FixedDesc {
@@ -133,6 +137,32 @@ struct ProbeDesc {
   Vec3 point = Vec3::Zero();  // follows the particle nearest this point at the start
 };
 
+// A scheduled cut: one fracture disk inserted at `time` (the tearing subsystem grows it over
+// `growth_steps` steps, as it does a crack).
+struct CutDesc {
+  std::string name;                  // tears.csv "source"
+  Real time = 0;                     // s
+  Vec3 center = Vec3::Zero();        // scene units
+  Vec3 axis{0, 0, 1};                // unit normal of the cut plane
+  Real radius = 0;                   // scene units
+  Real rigidity = 1;                 // gamma
+  int growth_steps = 6;
+};
+
+// A cut path: a blade swept along a polyline from `start` to `end` at constant speed,
+// cutting into `depth`; disks at every `spacing` of arc length, each in the plane spanned by
+// the path's tangent and the depth direction (a scalpel stroke, a keyframed tear seam).
+struct CutPathDesc {
+  std::string name;
+  Real start = 0, end = 0;           // s
+  std::vector<Vec3> points;          // scene units, at least two
+  Vec3 depth{0, 0, -1};              // unit: the direction the blade goes into the body
+  Real radius = 0;                   // scene units
+  Real rigidity = 1;
+  Real spacing = 0;                  // scene units of arc length between disks (0: radius / 2)
+  int growth_steps = 6;
+};
+
 struct OutputSettings {
   int every = 10;              // steps between frames
   std::string format = "vtp";  // vtp | ply | both
@@ -154,6 +184,8 @@ struct Scene {
   std::vector<EmitterDesc> emitters;
   std::vector<DrainDesc> drains;
   std::vector<ProbeDesc> probes;
+  std::vector<CutDesc> cuts;
+  std::vector<CutPathDesc> cut_paths;
   OutputSettings output;
 
   int material_index(const std::string& name) const;  // -1 if absent

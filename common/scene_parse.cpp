@@ -1,6 +1,7 @@
 #include "common/scene_parse.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -300,6 +301,18 @@ Ptr output_schema() {
 
 const FieldSpec shape_field = typed("shape", FieldType::Object, nullptr, "", "shape");
 
+FieldSpec unit_interval(std::string name, json def, std::string desc) {
+  FieldSpec f = number(std::move(name), std::move(def), "", std::move(desc));
+  f.min = 0, f.max = 1;
+  return f;
+}
+FieldSpec growth_steps_field() {
+  FieldSpec f = typed("growth_steps", FieldType::Integer, 6, "steps",
+                      "steps over which the disk grows from 0.25 to 1 of its radius (paper: 4 to 10)");
+  f.min = 1, f.max = 100;
+  return f;
+}
+
 }  // namespace
 
 const Schema& scene_schema() {
@@ -313,8 +326,11 @@ const Schema& scene_schema() {
         .field(typed("materials", FieldType::Object, json::object(), "", "named materials: NAME -> {kind, ...}"))
         .field(nested("bodies", FieldType::Array, json::array(), body_schema(), "particle bodies"))
         .field(nested("regions", FieldType::Array, json::array(),
-                      make({shape_field, typed("material", FieldType::String, nullptr, "", "material assigned inside")}),
-                      "material reassignment, in order"))
+                      make({shape_field, opt(typed("material", FieldType::String, nullptr, "", "material assigned inside")),
+                            opt(typed("attributes", FieldType::Object, nullptr, "",
+                                      "per-particle attributes set inside: NAME -> number (e.g. rigidity, "
+                                      "tear_threshold)"))}),
+                      "material reassignment and attribute maps, in order"))
         .field(nested("fixed", FieldType::Array, json::array(), make({shape_field}), "fixed particle sets"))
         .field(nested("handles", FieldType::Array, json::array(),
                       make({opt(typed("name", FieldType::String, nullptr, "", "name (default handle<index>)")), shape_field,
@@ -330,6 +346,27 @@ const Schema& scene_schema() {
                       make({typed("name", FieldType::String, nullptr, "", "column prefix in stats.csv"),
                             typed("point", FieldType::Vec3, nullptr, "scene", "the particle nearest it is tracked")}),
                       "tracked points"))
+        .field(nested("cuts", FieldType::Array, json::array(),
+                      make({opt(typed("name", FieldType::String, nullptr, "", "name (default cut<index>)")),
+                            non_negative("time", nullptr, "s", "when the cut is made"),
+                            typed("center", FieldType::Vec3, nullptr, "scene", "centre of the cut disk"),
+                            typed("axis", FieldType::Vec3, nullptr, "", "normal of the cut plane (nonzero)"),
+                            positive("radius", nullptr, "scene", "disk radius k"),
+                            unit_interval("rigidity", 1.0, "gamma: opaque core share of the radius (1: clean)"),
+                            growth_steps_field()}),
+                      "scheduled cuts (fracture disks)"))
+        .field(nested("cut_paths", FieldType::Array, json::array(),
+                      make({opt(typed("name", FieldType::String, nullptr, "", "name (default path<index>)")),
+                            non_negative("start", nullptr, "s", "time the blade starts along the path"),
+                            positive("end", nullptr, "s", "time it reaches the last point"),
+                            typed("points", FieldType::Array, nullptr, "scene", "polyline, at least two points"),
+                            typed("depth", FieldType::Vec3, json::array({0, 0, -1}), "",
+                                  "direction the blade goes into the body (not along the path)"),
+                            positive("radius", nullptr, "scene", "radius of each disk"),
+                            unit_interval("rigidity", 1.0, "gamma of each disk"),
+                            non_negative("spacing", 0.0, "scene", "arc length between disks (0: radius / 2)"),
+                            growth_steps_field()}),
+                      "cut paths: a blade swept along a polyline over time"))
         .field(nested("output", FieldType::Object, json::object(), output_schema(), "frame output"));
     return t;
   }();
@@ -515,8 +552,17 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     }
   };
   shapes_of("regions", [&](const json& v, const std::string& path, Shape sh) {
-    RegionDesc d{std::move(sh), v["material"].get<std::string>()};
-    check_material(s, d.material, file, json_path(path, "material"));
+    RegionDesc d{std::move(sh), v.value("material", std::string()), {}};
+    if (!v.contains("material") && !v.contains("attributes"))
+      fail(file, path, "expected 'material', 'attributes' or both");
+    if (!d.material.empty()) check_material(s, d.material, file, json_path(path, "material"));
+    if (v.contains("attributes"))
+      for (const auto& [key, value] : v["attributes"].items()) {
+        const std::string apath = json_path(json_path(path, "attributes"), key);
+        if (!value.is_number() || !std::isfinite(value.get<double>()))
+          fail(file, apath, "expected a number, got " + describe_json(value));
+        d.attributes.emplace_back(key, value.get<double>());
+      }
     s.regions.push_back(std::move(d));
   });
   shapes_of("fixed", [&](const json&, const std::string&, Shape sh) { s.fixed.push_back(FixedDesc{std::move(sh)}); });
@@ -630,6 +676,71 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
         fail(file, json_path(path, "name"), "duplicate probe name '" + p.name + "' (names must be unique)");
       check_inside_domain(Aabb{p.point, p.point}, s, file, json_path(path, "point"), "the point");
       s.probes.push_back(p);
+    }
+  }
+
+  // cuts and cut paths
+  {
+    std::set<std::string> names;
+    auto unique_name = [&](json& v, const std::string& path, const std::string& fallback) {
+      if (!v.contains("name")) v["name"] = fallback;
+      const std::string name = v["name"].get<std::string>();
+      check_name(name, file, json_path(path, "name"));
+      if (!names.insert(name).second)
+        fail(file, json_path(path, "name"), "duplicate cut name '" + name + "' (names must be unique)");
+      return name;
+    };
+    for (std::size_t i = 0; i < r["cuts"].size(); ++i) {
+      json& v = r["cuts"][i];
+      const std::string path = json_path("cuts", i);
+      CutDesc c;
+      c.name = unique_name(v, path, "cut" + std::to_string(i));
+      c.time = v["time"].get<double>();
+      c.center = json_to_vec3(v["center"]);
+      const Vec3 axis = json_to_vec3(v["axis"]);
+      if (!(axis.norm() > 0)) fail(file, json_path(path, "axis"), "expected a nonzero vector, got [0,0,0]");
+      c.axis = axis.normalized();
+      c.radius = v["radius"].get<double>();
+      c.rigidity = v["rigidity"].get<double>();
+      c.growth_steps = v["growth_steps"].get<int>();
+      s.cuts.push_back(c);
+    }
+    for (std::size_t i = 0; i < r["cut_paths"].size(); ++i) {
+      json& v = r["cut_paths"][i];
+      const std::string path = json_path("cut_paths", i);
+      CutPathDesc c;
+      c.name = unique_name(v, path, "path" + std::to_string(i));
+      c.start = v["start"].get<double>();
+      c.end = v["end"].get<double>();
+      if (!(c.end > c.start))
+        fail(file, json_path(path, "end"),
+             "expected a time > start (" + format_number(c.start) + "), got " + format_number(c.end));
+      const json& pts = v["points"];
+      if (pts.size() < 2) fail(file, json_path(path, "points"), "expected at least two points, got " + describe_json(pts));
+      const Vec3 depth = json_to_vec3(v["depth"]);
+      if (!(depth.norm() > 0)) fail(file, json_path(path, "depth"), "expected a nonzero vector, got [0,0,0]");
+      c.depth = depth.normalized();
+      for (std::size_t k = 0; k < pts.size(); ++k) {
+        const std::string ppath = json_path(json_path(path, "points"), k);
+        const json& q = pts[k];
+        if (!q.is_array() || q.size() != 3 || !std::all_of(q.begin(), q.end(), [](const json& x) {
+              return x.is_number() && std::isfinite(x.get<double>());
+            }))
+          fail(file, ppath, "expected an array of 3 numbers, got " + describe_json(q));
+        c.points.push_back(json_to_vec3(q));
+        if (k > 0) {
+          const Vec3 t = c.points[k] - c.points[k - 1];
+          if (!(t.norm() > 0)) fail(file, ppath, "repeats the previous point");
+          if (t.normalized().cross(c.depth).norm() < 1e-6)
+            fail(file, ppath, "this segment runs along 'depth': the cut plane would be undefined");
+        }
+      }
+      c.radius = v["radius"].get<double>();
+      c.rigidity = v["rigidity"].get<double>();
+      c.spacing = v["spacing"].get<double>();
+      if (c.spacing == 0) c.spacing = c.radius / 2;
+      c.growth_steps = v["growth_steps"].get<int>();
+      s.cut_paths.push_back(c);
     }
   }
 

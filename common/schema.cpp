@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace sph {
 
@@ -180,6 +181,12 @@ json Schema::validate(const json& in, const std::string& file, const std::string
 }
 
 void MaterialRegistry::add(const std::string& kind, Schema schema) { kinds_[kind] = std::move(schema); }
+
+void MaterialRegistry::add_field(const std::string& kind, FieldSpec spec) {
+  const auto it = kinds_.find(kind);
+  if (it == kinds_.end()) throw std::logic_error("add_field: no material kind '" + kind + "'");
+  it->second.field(std::move(spec));
+}
 
 const Schema* MaterialRegistry::find(const std::string& kind) const {
   auto it = kinds_.find(kind);

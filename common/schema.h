@@ -59,6 +59,9 @@ class MaterialRegistry {
   void add(const std::string& kind, Schema schema);
   const Schema* find(const std::string& kind) const;
   std::vector<std::string> kinds() const;  // sorted
+  // Adds a field to a registered kind: a module above the kind's own (the tearing
+  // subsystem's "tearing" block on elastic materials) extends its schema.
+  void add_field(const std::string& kind, FieldSpec spec);
 
  private:
   std::map<std::string, Schema> kinds_;

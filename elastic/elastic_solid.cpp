@@ -69,21 +69,34 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
     if (e && e->hourglass > 0) any_hourglass_ = true;
   compute_kernel_data();
   compute_corrections();
+  reference_pair_count_.resize(n);
+  for (std::size_t s = 0; s < n; ++s) reference_pair_count_[s] = static_cast<std::uint16_t>(pair_count(static_cast<Index>(s)));
 }
 
 void ElasticSolid::compute_kernel_data() {
   pair_w_.resize(pairs_.pairs.size());
   pair_dw_.resize(pairs_.pairs.size());
   pair_hourglass_.resize(pairs_.pairs.size());
-  for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
-    const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
-    const Vec3 X = reference_[b] - reference_[a];
-    const Real r = X.norm();
-    const CubicSplineKernel kernel(std::min(support_[a], support_[b]));
-    pair_w_[k] = kernel.value(r);
-    pair_dw_[k] = r > 0 ? kernel.gradient(X, r).dot(X) / (r * r) : 0;  // W'(r) / r
-    pair_hourglass_[k] = r > 0 ? pair_w_[k] / (r * r) : 0;              // W / |X_ji|^2
-  }
+  visibility_.assign(pairs_.pairs.size(), 0);
+  for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) compute_pair_kernel_data(k);
+}
+
+Real ElasticSolid::pair_support(Index k) const {
+  return std::min(support_[pairs_.pairs[k].a], support_[pairs_.pairs[k].b]);
+}
+
+// The kernel of pair k at its reference distance, lengthened by the visibility (paper eq. 1:
+// r_ij = |X_ij| + A_ij h); the gradient keeps the direction of X_ji.
+void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
+  const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
+  const Vec3 X = reference_[b] - reference_[a];
+  const Real r = X.norm();
+  const Real h = pair_support(static_cast<Index>(k));
+  const Real r_seen = r + visibility_[k] * h;
+  const CubicSplineKernel kernel(h);
+  pair_w_[k] = kernel.value(r_seen);
+  pair_dw_[k] = r > 0 ? kernel.gradient(X, r_seen).dot(X) / (r * r) : 0;  // W'(r_seen) / r
+  pair_hourglass_[k] = r > 0 ? pair_w_[k] / (r * r) : 0;                   // W / |X_ji|^2
 }
 
 // L_i = (sum_j V_j grad_i W_ij X_ji^T)^-1 (NOTES.md; our addition to Becker), a
@@ -94,27 +107,30 @@ void ElasticSolid::compute_corrections() {
   correction_.assign(n, Mat3::Identity());
   reference_projector_.assign(n, Mat3::Zero());
 #pragma omp parallel for schedule(dynamic, 256)
-  for (Index s = 0; s < n; ++s) {
-    Mat3 B = Mat3::Zero();
-    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
-      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
-      const Vec3 X = reference_[t] - reference_[s];
-      B -= (volume_[t] * pair_dw_[pk]) * X * X.transpose();
-    }
-    if (!params_of(s).kernel_correction) {
-      reference_projector_[s] = B;  // with L = I
-      continue;
-    }
-    Eigen::SelfAdjointEigenSolver<Mat3> eig(B);
-    const Vec3 lambda = eig.eigenvalues();
-    const Real largest = lambda.cwiseAbs().maxCoeff();
-    Mat3 inverse = Mat3::Zero();
-    for (int c = 0; c < 3; ++c)
-      if (largest > 0 && lambda[c] > kCorrectionRankTolerance * largest)
-        inverse += (1 / lambda[c]) * eig.eigenvectors().col(c) * eig.eigenvectors().col(c).transpose();
-    correction_[s] = inverse;
-    reference_projector_[s] = B * inverse.transpose();
+  for (Index s = 0; s < n; ++s) compute_correction(s);
+}
+
+void ElasticSolid::compute_correction(Index s) {
+  Mat3 B = Mat3::Zero();
+  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+    const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+    const Vec3 X = reference_[t] - reference_[s];
+    B -= (volume_[t] * pair_dw_[pk]) * X * X.transpose();
   }
+  if (!params_of(s).kernel_correction) {
+    correction_[s] = Mat3::Identity();
+    reference_projector_[s] = B;  // with L = I
+    return;
+  }
+  Eigen::SelfAdjointEigenSolver<Mat3> eig(B);
+  const Vec3 lambda = eig.eigenvalues();
+  const Real largest = lambda.cwiseAbs().maxCoeff();
+  Mat3 inverse = Mat3::Zero();
+  for (int c = 0; c < 3; ++c)
+    if (largest > 0 && lambda[c] > kCorrectionRankTolerance * largest)
+      inverse += (1 / lambda[c]) * eig.eigenvectors().col(c) * eig.eigenvectors().col(c).transpose();
+  correction_[s] = inverse;
+  reference_projector_[s] = B * inverse.transpose();
 }
 
 ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v,
@@ -208,6 +224,67 @@ void ElasticSolid::update_state(System& system) {
   dissipated_ += power * system.dt();
 }
 
+void ElasticSolid::refresh_slot(Index s) {
+  const SlotState st = evaluate(s, current_, velocity_, rotation_[s]);
+  const ElasticParams& e = params_of(s);
+  const Mat3& R = st.rotation;
+  rotation_[s] = R;
+  strain_[s] = st.strain;
+  stress_[s] = st.stress;
+  stress_term_[s] << R * st.stress * correction_[s], Eigen::RowVector3d::Zero();
+  hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
+  damping_power_[s] = st.damping_power;
+  strain_rate_[s] = st.strain_rate;
+}
+
+std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(const std::vector<std::pair<Index, Real>>& increments,
+                                                   const std::vector<Index>& drop) {
+  const std::size_t m = pairs_.pairs.size();
+  std::vector<std::uint8_t> gone(m, 0), changed(m, 0);
+  for (const auto& [k, amount] : increments) {
+    if (!(amount > 0)) continue;
+    visibility_[k] = std::min<Real>(1, visibility_[k] + amount);
+    changed[k] = 1;
+    if (visibility_[k] >= 1) gone[k] = 1;
+  }
+  for (Index k : drop) gone[k] = 1;
+  std::vector<DroppedPair> dropped;
+  std::vector<Index> touched_slots;
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!gone[k] && !changed[k]) continue;
+    if (gone[k]) dropped.push_back({static_cast<Index>(k), pairs_.pairs[k].a, pairs_.pairs[k].b});
+    else compute_pair_kernel_data(k);
+    touched_slots.push_back(pairs_.pairs[k].a);
+    touched_slots.push_back(pairs_.pairs[k].b);
+  }
+  if (touched_slots.empty()) return dropped;
+  if (!dropped.empty()) {
+    // Compact, keeping the order of the survivors (and so every slot's summation order).
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      if (gone[k]) continue;
+      pairs_.pairs[w] = pairs_.pairs[k];
+      pair_w_[w] = pair_w_[k];
+      pair_dw_[w] = pair_dw_[k];
+      pair_hourglass_[w] = pair_hourglass_[k];
+      visibility_[w] = visibility_[k];
+      ++w;
+    }
+    pairs_.pairs.resize(w);
+    pair_w_.resize(w);
+    pair_dw_.resize(w);
+    pair_hourglass_.resize(w);
+    visibility_.resize(w);
+    pairs_.rebuild_lists(particle_.size());
+    broken_pairs_ += static_cast<long>(dropped.size());
+  }
+  std::sort(touched_slots.begin(), touched_slots.end());
+  touched_slots.erase(std::unique(touched_slots.begin(), touched_slots.end()), touched_slots.end());
+  for (Index s : touched_slots) compute_correction(s);
+  for (Index s : touched_slots) refresh_slot(s);
+  return dropped;
+}
+
 void ElasticSolid::accumulate_forces(System& system) {
   ParticleSet& p = system.particles();
   const Index n = static_cast<Index>(particle_.size());
@@ -284,6 +361,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(hourglass_predictor_);
   permute(damping_power_);
   permute(strain_rate_);
+  permute(reference_pair_count_);
   particle_.resize(kept.size());
   for (std::size_t k = 0; k < kept.size(); ++k) particle_[k] = kept[k].first;
   slot_of_.assign(new_size, -1);
@@ -291,7 +369,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
 
   // Pairs keep their ids (and so every particle's summation order) unless an end is gone.
   std::vector<ElasticPair> pairs;
-  std::vector<Real> w, dw, hg;
+  std::vector<Real> w, dw, hg, vis;
   pairs.reserve(pairs_.pairs.size());
   for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
     const Index a = new_slot[pairs_.pairs[k].a], b = new_slot[pairs_.pairs[k].b];
@@ -300,11 +378,13 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
     w.push_back(pair_w_[k]);
     dw.push_back(pair_dw_[k]);
     hg.push_back(pair_hourglass_[k]);
+    vis.push_back(visibility_[k]);
   }
   pairs_.pairs.swap(pairs);
   pair_w_.swap(w);
   pair_dw_.swap(dw);
   pair_hourglass_.swap(hg);
+  visibility_.swap(vis);
   pairs_.rebuild_lists(particle_.size());
   if (removed) compute_corrections();
 }
@@ -340,6 +420,7 @@ void ElasticSolid::add_statistics(const System& system, StatisticsMap& out) cons
   out["dissipated"] += dissipated_;
   out["pieces"] = static_cast<double>(pieces());
   out["elastic_pairs"] = static_cast<double>(pairs_.pairs.size());
+  out["broken_pairs"] = static_cast<double>(broken_pairs_);
   out["svd_fallbacks"] = static_cast<double>(svd_fallbacks_);
 }
 

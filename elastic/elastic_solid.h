@@ -57,6 +57,29 @@ class ElasticSolid : public Extension {
   // Connected components of at least two particles in the pair graph.
   long pieces() const;
 
+  // --- topology, as the tearing subsystem (fracture/) changes it ---
+  // Visibility A of pair k in [0, 1] (paper eq. 1): 0 sees fully, and the kernel reads the
+  // lengthened reference distance |X_ji| + A h.
+  Real visibility(Index pair) const { return visibility_[pair]; }
+  Real pair_support(Index pair) const;                 // h of the pair's kernel, metres
+  Real pair_kernel(Index pair) const { return pair_w_[pair]; }  // W(|X_ji| + A h)
+  Real support(Index slot) const { return support_[slot]; }
+  Real mass(Index slot) const { return mass_[slot]; }
+  Vec3 current_position(Index slot) const { return current_[slot].head<3>(); }  // metres, this step
+  int pair_count(Index slot) const { return static_cast<int>(pairs_.offset[slot + 1] - pairs_.offset[slot]); }
+  int reference_pair_count(Index slot) const { return reference_pair_count_[slot]; }
+  long broken_pairs() const { return broken_pairs_; }  // pairs dropped so far
+  // Raises the visibility of pairs by the given amounts (in the order given, capped at 1),
+  // then drops every pair that reached 1 and every pair listed in `drop`. The kernel data of
+  // the pairs involved, the corrections of their ends and those ends' stress (what this
+  // step's forces read) are recomputed. Pair ids are renumbered (order kept) when any pair
+  // goes. Returns the pairs dropped (their ids before renumbering, ascending).
+  struct DroppedPair {
+    Index id, a, b;  // pair id before renumbering; its slots
+  };
+  std::vector<DroppedPair> change_visibility(const std::vector<std::pair<Index, Real>>& increments,
+                                       const std::vector<Index>& drop);
+
  private:
   struct SlotState {
     Mat3 rotation, grad_u, grad_v, strain, stress;
@@ -66,7 +89,11 @@ class ElasticSolid : public Extension {
   // Rotation, gradients, strain and stress of slot s at positions x and velocities v.
   SlotState evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, const Mat3& warm_start) const;
   void compute_kernel_data();
+  void compute_pair_kernel_data(std::size_t k);
   void compute_corrections();
+  void compute_correction(Index s);
+  // Stress and what the force sweep reads of slot s, from this step's positions.
+  void refresh_slot(Index s);
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
 
   std::vector<std::optional<ElasticParams>> params_;  // per material
@@ -74,6 +101,7 @@ class ElasticSolid : public Extension {
   std::vector<Real> pair_w_;   // W(|X_ji|) per pair
   std::vector<Real> pair_dw_;  // W'(|X_ji|) / |X_ji| per pair (negative)
   std::vector<Real> pair_hourglass_;  // W(|X_ji|) / |X_ji|^2 per pair
+  std::vector<Real> visibility_;      // A per pair (paper eq. 1); 0 unless something tears
 
   std::vector<Index> particle_;       // slot -> particle index
   std::vector<Index> slot_of_;        // particle index -> slot or -1
@@ -96,6 +124,8 @@ class ElasticSolid : public Extension {
   std::vector<Mat43> hourglass_predictor_;
   std::vector<Real> damping_power_;   // V sigma_damping : d eps/dt
   std::vector<Real> strain_rate_;
+  std::vector<std::uint16_t> reference_pair_count_;  // pairs each slot had at the start
+  long broken_pairs_ = 0;
   Real dissipated_ = 0;
   long svd_fallbacks_ = 0;
   bool any_hourglass_ = false;

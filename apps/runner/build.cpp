@@ -1,13 +1,16 @@
 #include "runner/build.h"
 
 #include <fstream>
+#include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "common/fill.h"
 #include "common/particle_file.h"
 #include "elastic/elastic_solid.h"
+#include "fracture/tearing.h"
 
 namespace sph {
 
@@ -15,6 +18,7 @@ MaterialRegistry default_material_registry() {
   MaterialRegistry registry;
   register_fluid_kind(registry);
   register_elastic_kind(registry);
+  register_tearing_fields(registry);
   return registry;
 }
 
@@ -34,6 +38,10 @@ std::uint64_t default_max_particles() {
 }
 
 namespace {
+
+// Per-particle attributes that override a material's value where a region or a particle
+// file sets them (NaN: not set).
+const std::vector<std::string> kOverrideAttributes = {"rigidity", "tear_threshold"};
 
 std::string where(const Scene& scene, const std::string& path) {
   return scene.source_path.empty() ? path : scene.source_path + ": " + path;
@@ -84,6 +92,8 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
   if (planned / 8 > budget) refuse(planned, "up to ");
 
   ParticleSet& p = setup.particles;
+  std::map<std::string, std::vector<Real>> overrides;  // kOverrideAttributes, per particle
+  for (const auto& name : kOverrideAttributes) overrides[name];
   std::vector<Real> spacing_of;  // per particle: the spacing its mass is calibrated for
   std::vector<std::int32_t> body_of;  // per particle: the body it came from
   for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
@@ -128,18 +138,58 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
         spacing_of.push_back(body.spacing);
         body_of.push_back(static_cast<std::int32_t>(b));
       }
-      for (const auto& [name, values] : data.attributes)
+      for (const auto& [name, values] : data.attributes) {
         for (std::size_t k = 0; k < values.size(); ++k) p.attributes[name][first + k] = values[k];
+        if (!overrides.count(name)) continue;
+        auto& o = overrides[name];
+        o.resize(p.size(), std::numeric_limits<Real>::quiet_NaN());
+        for (std::size_t k = 0; k < values.size(); ++k) o[first + k] = values[k];
+      }
     }
   }
 
   if (p.size() > budget) refuse(p.size(), "");
 
-  // Regions reassign materials, in scene order; later regions win.
-  for (const auto& region : scene.regions) {
-    const int mat = scene.material_index(region.material);
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (region.shape.contains(p.position[i])) p.material[i] = mat;
+  // Regions reassign materials and set attribute maps, in scene order; later regions win.
+  for (std::size_t r = 0; r < scene.regions.size(); ++r) {
+    const RegionDesc& region = scene.regions[r];
+    const int mat = region.material.empty() ? -1 : scene.material_index(region.material);
+    for (const auto& [name, value] : region.attributes) {
+      const std::string path = "regions." + std::to_string(r) + ".attributes." + name;
+      if (!overrides.count(name)) {
+        std::string msg = path + ": unknown attribute (known: rigidity, tear_threshold)";
+        const std::string near = closest_name(name, kOverrideAttributes);
+        if (!near.empty()) msg += "; did you mean '" + near + "'?";
+        throw InputError(scene.source_path, msg);
+      }
+      if (name == "rigidity" && !(value >= 0 && value <= 1))
+        throw InputError(scene.source_path, path + ": expected a number in [0, 1], got " + format_number(value));
+      if (name == "tear_threshold" && !(value > 0))
+        throw InputError(scene.source_path, path + ": expected a number > 0 (Pa), got " + format_number(value));
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (!region.shape.contains(p.position[i])) continue;
+      if (mat >= 0) p.material[i] = mat;
+      for (const auto& [name, value] : region.attributes) {
+        auto& o = overrides[name];
+        o.resize(p.size(), std::numeric_limits<Real>::quiet_NaN());
+        o[i] = value;
+      }
+    }
+  }
+  for (auto& [name, o] : overrides)
+    if (!o.empty()) o.resize(p.size(), std::numeric_limits<Real>::quiet_NaN());
+  for (std::size_t i = 0; i < overrides["rigidity"].size(); ++i) {
+    const Real g = overrides["rigidity"][i];
+    if (std::isfinite(g) && !(g >= 0 && g <= 1))
+      throw InputError(scene.source_path, "particle id " + std::to_string(p.id[i]) +
+                                              ": attribute rigidity must be in [0, 1], got " + format_number(g));
+  }
+  for (std::size_t i = 0; i < overrides["tear_threshold"].size(); ++i) {
+    const Real t = overrides["tear_threshold"][i];
+    if (std::isfinite(t) && !(t > 0))
+      throw InputError(scene.source_path, "particle id " + std::to_string(p.id[i]) +
+                                              ": attribute tear_threshold must be > 0 (Pa), got " + format_number(t));
   }
   for (const auto& f : scene.fixed)
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -174,9 +224,30 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
   for (auto m : p.material)
     if (elastic[m]) any_elastic = true;
 
+  // The tearing subsystem plugs in only when something can tear: an elastic particle whose
+  // material has a tearing block or whose threshold a map sets, or a scheduled cut.
+  std::vector<std::optional<TearingParams>> tearing(scene.materials.size());
+  for (std::size_t m = 0; m < scene.materials.size(); ++m)
+    if (elastic[m] && has_tearing(scene.materials[m].params)) tearing[m] = tearing_params(scene.materials[m].params);
+  bool any_tearing = !scene.cuts.empty() || !scene.cut_paths.empty();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (elastic[p.material[i]] &&
+        (tearing[p.material[i]] || (!overrides["tear_threshold"].empty() && std::isfinite(overrides["tear_threshold"][i]))))
+      any_tearing = true;
+  if (!any_elastic && (!scene.cuts.empty() || !scene.cut_paths.empty()))
+    throw InputError(scene.source_path, std::string(scene.cuts.empty() ? "cut_paths" : "cuts") +
+                                            ": the scene has no elastic particles to cut");
+
   auto system = std::make_unique<System>(std::move(setup));
-  if (any_elastic)
-    system->add_extension(std::make_unique<ElasticSolid>(*system, std::move(elastic), body_of, spacing_of));
+  if (any_elastic) {
+    auto solid = std::make_unique<ElasticSolid>(*system, std::move(elastic), body_of, spacing_of);
+    ElasticSolid& solid_ref = *solid;
+    system->add_extension(std::move(solid));
+    if (any_tearing)
+      system->add_extension(std::make_unique<Tearing>(
+          solid_ref, *system, std::move(tearing), overrides["rigidity"], overrides["tear_threshold"],
+          CutSchedule(scene.cuts, scene.cut_paths, scene.units.sim_scale)));
+  }
   return system;
 }
 

@@ -14,6 +14,7 @@
 #include "common/run_diff.h"
 #include "common/scene_parse.h"
 #include "fluids/statistics.h"
+#include "fracture/tearing.h"
 #include "runner/progress.h"
 #include "runner/version.h"
 
@@ -144,6 +145,41 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
   stats << '\n';
   stats.precision(17);
 
+  // tears.csv: one row per fracture disk once it has finished growing (DESIGN.md).
+  Tearing* tearing = nullptr;
+  for (const auto& e : system.extensions())
+    if (auto* t = dynamic_cast<Tearing*>(e.get())) tearing = t;
+  // breaks.csv: where each elastic pair broke (the midpoint of its segment), for crack
+  // surfaces and their roughness.
+  std::ofstream tears, breaks;
+  std::size_t breaks_written = 0;
+  if (tearing) {
+    tears.open(dir / "tears.csv");
+    tears << "step,time,cx,cy,cz,ax,ay,az,radius,rigidity,source,pairs_touched,pairs_broken\n";
+    tears.precision(17);
+    breaks.open(dir / "breaks.csv");
+    breaks << "step,x,y,z,id_a,id_b\n";
+    breaks.precision(17);
+  }
+  auto write_tears = [&]() {
+    if (!tearing) return;
+    const Real to_scene = 1 / system.sim_scale();
+    for (const TearRecord& r : tearing->take_finished()) {
+      const Vec3 c = r.disk.centre * to_scene;
+      tears << r.step << ',' << r.time << ',' << c.x() << ',' << c.y() << ',' << c.z() << ',' << r.disk.axis.x() << ','
+            << r.disk.axis.y() << ',' << r.disk.axis.z() << ',' << r.disk.radius * to_scene << ',' << r.disk.rigidity
+            << ',' << r.source << ',' << r.pairs_touched << ',' << r.pairs_broken << '\n';
+    }
+    tears.flush();
+    const auto& all = tearing->breaks();
+    for (; breaks_written < all.size(); ++breaks_written) {
+      const auto& b = all[breaks_written];
+      const Vec3 m = b.midpoint * to_scene;
+      breaks << b.step << ',' << m.x() << ',' << m.y() << ',' << m.z() << ',' << b.a << ',' << b.b << '\n';
+    }
+    breaks.flush();
+  };
+
   std::vector<double> step_ms;
   step_ms.reserve(steps);
   double ms_since_row = 0;
@@ -178,6 +214,7 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     for (std::size_t c = 0; c < scene.colliders.size(); ++c) write_force(system.collider_load(c));
     stats << '\n';
     stats.flush();
+    write_tears();
     ms_since_row = 0;
     steps_since_row = 0;
 

@@ -1,0 +1,45 @@
+#include "fracture/crack_criterion.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "common/kernels.h"
+
+namespace sph {
+
+Real largest_principal_stress(const Mat3& stress, Vec3* direction) {
+  Eigen::SelfAdjointEigenSolver<Mat3> eig(stress);
+  if (direction) *direction = eig.eigenvectors().col(2);  // eigenvalues ascend
+  return eig.eigenvalues()[2];
+}
+
+Real principal_stress_bound(const Mat3& s) {
+  Real bound = -std::numeric_limits<Real>::infinity();
+  for (int r = 0; r < 3; ++r) {
+    Real row = s(r, r);
+    for (int c = 0; c < 3; ++c)
+      if (c != r) row += std::abs(s(r, c));
+    bound = std::max(bound, row);
+  }
+  return bound;
+}
+
+Real stress_side_bias(const Vec3& xi, const Vec3& axis, Real h, const std::vector<StressSample>& neighbours) {
+  const CubicSplineKernel kernel(h);
+  Real left = 0, right = 0;
+  for (const auto& n : neighbours) {
+    const Vec3 d = n.position - xi;
+    const Real weighted = n.mass * n.principal * kernel.value(d.norm());
+    (d.dot(axis) >= 0 ? right : left) += weighted;
+  }
+  const Real scale = std::abs(left) + std::abs(right);
+  return scale > 0 ? (right - left) / scale : 0;
+}
+
+Real crack_radius(const TearingParams& p, Real v, Real tau, Real h) {
+  const Real factor = 1 + 2 * std::max<Real>(0, v - tau) / tau;
+  return h * std::min(p.crack_radius * factor, p.crack_radius_cap);
+}
+
+}  // namespace sph

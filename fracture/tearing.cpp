@@ -1,0 +1,263 @@
+#include "fracture/tearing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "fluids/system.h"
+#include "fracture/crack_criterion.h"
+
+namespace sph {
+
+namespace {
+constexpr Real kNever = std::numeric_limits<Real>::infinity();
+
+std::pair<ParticleId, ParticleId> pair_key(ParticleId a, ParticleId b) { return {std::min(a, b), std::max(a, b)}; }
+}  // namespace
+
+Tearing::Tearing(ElasticSolid& elastic, const System& system, std::vector<std::optional<TearingParams>> params,
+                 std::vector<Real> rigidity_of, std::vector<Real> threshold_of, CutSchedule schedule)
+    : elastic_(&elastic), params_(std::move(params)), schedule_(std::move(schedule)) {
+  const ParticleSet& p = system.particles();
+  rigidity_.assign(p.size(), 1);
+  threshold_.assign(p.size(), kNever);
+  opening_until_.assign(p.size(), 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (elastic.slot_of(static_cast<Index>(i)) < 0) continue;
+    const std::size_t m = static_cast<std::size_t>(p.material[i]);
+    if (m < params_.size() && params_[m]) {
+      rigidity_[i] = params_[m]->rigidity;
+      threshold_[i] = params_[m]->threshold;
+    }
+    if (i < rigidity_of.size() && std::isfinite(rigidity_of[i])) rigidity_[i] = rigidity_of[i];
+    if (i < threshold_of.size() && std::isfinite(threshold_of[i])) threshold_[i] = threshold_of[i];
+    if (std::isfinite(threshold_[i])) any_threshold_ = true;
+  }
+  for (std::size_t s = 0; s < elastic.slots(); ++s) max_support_ = std::max(max_support_, elastic.support(static_cast<Index>(s)));
+}
+
+void Tearing::insert(const FractureDisk& disk, int growth_steps, const std::string& source) {
+  GrowingDisk d;
+  d.disk = disk;
+  d.disk.axis = disk.axis.normalized();
+  d.growth_steps = std::max(1, growth_steps);
+  d.source = source;
+  pending_.push_back(std::move(d));
+  ++disks_inserted_;
+}
+
+std::vector<TearRecord> Tearing::take_finished() {
+  std::vector<TearRecord> out;
+  out.swap(finished_);
+  return out;
+}
+
+Real Tearing::damage(Index particle) const {
+  const Index s = elastic_->slot_of(particle);
+  if (s < 0 || elastic_->reference_pair_count(s) == 0) return 0;
+  return 1 - static_cast<Real>(elastic_->pair_count(s)) / elastic_->reference_pair_count(s);
+}
+
+// Paper section 3.1.2. Only local maxima of v / tau seed (ties to the smaller id), so a
+// stress concentration opens one crack rather than one per overloaded particle in a step;
+// a particle whose own crack is still growing seeds none.
+void Tearing::seed_cracks(const System& system) {
+  const ElasticSolid& e = *elastic_;
+  const ParticleSet& p = system.particles();
+  const Index n = static_cast<Index>(e.slots());
+  const long step = system.step_count();
+  candidate_.assign(n, 0);
+  long count = 0;
+#pragma omp parallel for schedule(static) reduction(+ : count)
+  for (Index s = 0; s < n; ++s) {
+    const Index i = e.particle(s);
+    if (!std::isfinite(threshold_[i]) || opening_until_[i] > step) continue;
+    if (principal_stress_bound(e.stress(s)) > threshold_[i]) candidate_[s] = 1, ++count;
+  }
+  if (count == 0) return;
+  std::vector<Real> principal(n, std::numeric_limits<Real>::quiet_NaN());
+  auto principal_of = [&](Index s) {
+    if (std::isnan(principal[s])) principal[s] = largest_principal_stress(e.stress(s));
+    return principal[s];
+  };
+  const ReferencePairs& pairs = e.pairs();
+  std::vector<StressSample> samples;
+  for (Index s = 0; s < n; ++s) {
+    if (!candidate_[s]) continue;
+    const Index i = e.particle(s);
+    Vec3 direction;
+    const Real v = largest_principal_stress(e.stress(s), &direction);
+    principal[s] = v;
+    if (!(v > threshold_[i])) continue;
+    const Real ratio = v / threshold_[i];
+    bool local_max = true;
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1] && local_max; ++k) {
+      const Index t = pairs.other_slot[k], j = e.particle(t);
+      if (!candidate_[t] || opening_until_[j] > step) continue;
+      const Real other = principal_of(t) / threshold_[j];
+      if (other > ratio || (other == ratio && p.id[j] < p.id[i])) local_max = false;
+    }
+    if (!local_max) continue;
+    // The crack plane's normal: the principal direction, rotated into the current frame.
+    const Vec3 axis = (e.rotation(s) * direction).normalized();
+    const Vec3 xi = e.current_position(s);
+    samples.clear();
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+      const Index t = pairs.other_slot[k];
+      samples.push_back({e.current_position(t), e.mass(t), principal_of(t)});
+    }
+    const Real h = e.support(s);
+    const std::size_t m = static_cast<std::size_t>(p.material[i]);
+    const TearingParams tp = m < params_.size() && params_[m] ? *params_[m] : TearingParams{};
+    const Real bias = stress_side_bias(xi, axis, h, samples);
+    FractureDisk disk;
+    disk.axis = axis;
+    disk.centre = xi + (bias * tp.location_bias * h) * axis;
+    disk.radius = crack_radius(tp, v, threshold_[i], h);
+    disk.rigidity = rigidity_[i];
+    insert(disk, tp.growth_steps, std::to_string(p.id[i]));
+    pending_.back().source_particle = i;
+    pending_.back().offset = disk.centre - xi;
+    opening_until_[i] = step + tp.growth_steps;
+  }
+}
+
+void Tearing::grow(const System& system, GrowingDisk& d, std::vector<std::pair<Index, Real>>& increments) {
+  const ElasticSolid& e = *elastic_;
+  const ParticleSet& p = system.particles();
+  const Real scale = system.sim_scale();
+  // The radius grows from 0.25 k to k over G steps (the paper found that steadier).
+  FractureDisk disk = d.disk;
+  if (d.growth_steps > 1) disk.radius *= 0.25 + 0.75 * d.grown / (d.growth_steps - 1);
+  if (d.source_particle >= 0 && e.slot_of(d.source_particle) >= 0) {
+    disk.centre = e.current_position(e.slot_of(d.source_particle)) + d.offset;
+    d.disk.centre = disk.centre;
+  }
+  // A crossing pair has both ends within the disk's radius plus the longest pair (2.5 h) of
+  // the crossing point; the hash holds positions from its last rebuild, which may lag by up
+  // to the skin (less than a cell).
+  const Real reach = (disk.radius + kBreakLength * max_support_) / scale + system.hash().cell_size();
+  const Vec3 c = disk.centre / scale;
+  query_.clear();
+  system.hash().query_aabb(c - Vec3::Constant(reach), c + Vec3::Constant(reach), query_);
+  std::vector<Index> slots;
+  slots.reserve(query_.size());
+  for (Index i : query_)
+    if (i < static_cast<Index>(p.size()) && e.slot_of(i) >= 0) slots.push_back(e.slot_of(i));
+  std::sort(slots.begin(), slots.end());
+  slots.erase(std::unique(slots.begin(), slots.end()), slots.end());
+  const ReferencePairs& pairs = e.pairs();
+  for (Index s : slots)
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+      const Index pk = pairs.pair_ids[k], t = pairs.other_slot[k];
+      if (pairs.pairs[pk].a != s) continue;  // each pair once, from its first end
+      const Real alpha = disk_opacity(disk, e.current_position(s), e.current_position(t));
+      if (!(alpha > 0)) continue;
+      const auto key = pair_key(p.id[e.particle(s)], p.id[e.particle(t)]);
+      auto it = std::lower_bound(d.given.begin(), d.given.end(), key,
+                                 [](const auto& entry, const auto& k2) { return entry.first < k2; });
+      if (it == d.given.end() || it->first != key) {
+        it = d.given.insert(it, {key, 0});
+        ++d.pairs_touched;
+      }
+      // Each growth step adds only the increase over what this disk already gave the pair.
+      const Real increase = alpha - it->second;
+      if (!(increase > 0)) continue;
+      it->second = alpha;
+      increments.emplace_back(pk, increase);
+    }
+}
+
+std::vector<Index> Tearing::stretched_pairs() const {
+  const ElasticSolid& e = *elastic_;
+  const auto& pairs = e.pairs().pairs;
+  const Index m = static_cast<Index>(pairs.size());
+  std::vector<std::uint8_t> stretched(m, 0);
+  long count = 0;
+#pragma omp parallel for schedule(static) reduction(+ : count)
+  for (Index k = 0; k < m; ++k) {
+    const Real limit = kBreakLength * e.pair_support(k);
+    if ((e.current_position(pairs[k].b) - e.current_position(pairs[k].a)).squaredNorm() > limit * limit)
+      stretched[k] = 1, ++count;
+  }
+  std::vector<Index> out;
+  if (count == 0) return out;
+  out.reserve(count);
+  for (Index k = 0; k < m; ++k)
+    if (stretched[k]) out.push_back(k);
+  return out;
+}
+
+void Tearing::update_topology(System& system) {
+  const Real t0 = system.time(), t1 = system.time() + system.dt();
+  for (const auto& sd : schedule_.due(t0, t1)) insert(sd.disk, sd.growth_steps, sd.source);
+  if (any_threshold_) seed_cracks(system);
+  for (auto& d : pending_) growing_.push_back(std::move(d));
+  pending_.clear();
+
+  // The opacities of all of this step's disks add up, in disk order, before A changes.
+  std::vector<std::pair<Index, Real>> increments;
+  std::vector<std::size_t> first(growing_.size() + 1, 0);
+  for (std::size_t k = 0; k < growing_.size(); ++k) {
+    first[k] = increments.size();
+    grow(system, growing_[k], increments);
+  }
+  first[growing_.size()] = increments.size();
+  const auto dropped_pairs = elastic_->change_visibility(increments, stretched_pairs());
+  std::vector<Index> dropped;
+  dropped.reserve(dropped_pairs.size());
+  const ParticleSet& p = system.particles();
+  for (const auto& d : dropped_pairs) {
+    dropped.push_back(d.id);
+    const Vec3 mid = 0.5 * (elastic_->current_position(d.a) + elastic_->current_position(d.b));
+    breaks_.push_back({system.step_count() + 1, mid, p.id[elastic_->particle(d.a)], p.id[elastic_->particle(d.b)]});
+  }
+
+  std::vector<GrowingDisk> still;
+  for (std::size_t k = 0; k < growing_.size(); ++k) {
+    GrowingDisk& d = growing_[k];
+    for (std::size_t m = first[k]; m < first[k + 1]; ++m)
+      if (std::binary_search(dropped.begin(), dropped.end(), increments[m].first)) ++d.pairs_broken;
+    if (++d.grown < d.growth_steps) {
+      still.push_back(std::move(d));
+      continue;
+    }
+    finished_.push_back({system.step_count() + 1, t1, d.disk, d.source, d.pairs_touched, d.pairs_broken});
+  }
+  growing_.swap(still);
+}
+
+void Tearing::on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) {
+  std::vector<Real> rigidity(new_size, 1), threshold(new_size, kNever);
+  std::vector<long> opening(new_size, 0);
+  for (std::size_t i = 0; i < old_to_new.size() && i < rigidity_.size(); ++i) {
+    const Index j = old_to_new[i];
+    if (j < 0) continue;
+    rigidity[j] = rigidity_[i];
+    threshold[j] = threshold_[i];
+    opening[j] = opening_until_[i];
+  }
+  rigidity_.swap(rigidity);
+  threshold_.swap(threshold);
+  opening_until_.swap(opening);
+  auto remap = [&](GrowingDisk& d) {
+    if (d.source_particle >= 0)
+      d.source_particle = d.source_particle < static_cast<Index>(old_to_new.size()) ? old_to_new[d.source_particle] : -1;
+  };
+  for (auto& d : pending_) remap(d);
+  for (auto& d : growing_) remap(d);
+}
+
+void Tearing::add_statistics(const System&, StatisticsMap& out) const {
+  out["disks"] = static_cast<double>(disks_inserted_);
+  out["disks_growing"] = static_cast<double>(growing_.size() + pending_.size());
+}
+
+void Tearing::add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const {
+  const std::size_t n = system.particles().size();
+  ExtensionArray damage_array{"damage", 1, std::vector<double>(n, 0.0)};
+  for (std::size_t i = 0; i < n; ++i) damage_array.values[i] = damage(static_cast<Index>(i));
+  out.push_back(std::move(damage_array));
+}
+
+}  // namespace sph

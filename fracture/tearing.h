@@ -1,0 +1,103 @@
+// The tearing subsystem in the unified step (paper section 3.1; DESIGN.md step 4): the crack
+// criterion seeds fracture disks, scheduled cuts add their own, each disk grows over G steps
+// and lowers the visibility of the elastic pairs it crosses, and pairs that lose sight of
+// each other (A >= 1) or stretch past 2.5 h are dropped for good.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "elastic/elastic_solid.h"
+#include "fluids/extension.h"
+#include "fracture/cut_schedule.h"
+#include "fracture/fracture_disk.h"
+#include "fracture/tearing_material.h"
+
+namespace sph {
+
+// One row of tears.csv: a disk that has finished growing.
+struct TearRecord {
+  long step = 0;            // the step its growth finished in
+  Real time = 0;            // s, at the end of that step
+  FractureDisk disk;        // full radius; centre where it last was; metres
+  std::string source;       // seeding particle id, or the cut's name
+  long pairs_touched = 0;   // pairs it gave some opacity
+  long pairs_broken = 0;    // of those, pairs dropped in a step this disk added to them
+};
+
+class Tearing : public Extension {
+ public:
+  // A pair is dropped when its current length exceeds this many kernel supports (NOTES.md).
+  static constexpr Real kBreakLength = 2.5;
+
+  // params[m]: the tearing block of material m, if any. rigidity_of / threshold_of: per
+  // particle, gamma and tau where a region or a particle file overrides the material's value
+  // (NaN: the material's; empty: none overridden). `schedule`: the scene's cuts (metres).
+  Tearing(ElasticSolid& elastic, const System& system, std::vector<std::optional<TearingParams>> params,
+          std::vector<Real> rigidity_of = {}, std::vector<Real> threshold_of = {}, CutSchedule schedule = {});
+
+  std::string name() const override { return "tearing"; }
+  bool needs_neighbours() const override { return true; }  // the spatial hash finds a disk's pairs
+  void update_topology(System& system) override;
+  void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
+  void add_statistics(const System& system, StatisticsMap& out) const override;
+  void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
+
+  // Inserts a disk (metres) at the next topology update, grown over `growth_steps` steps:
+  // the call scheduled cuts, cut paths and the viewer's scalpel share.
+  void insert(const FractureDisk& disk, int growth_steps, const std::string& source);
+  // The records of the disks that finished growing since the last call, in order.
+  std::vector<TearRecord> take_finished();
+
+  // Where each dropped pair was when it broke: the midpoint of its current segment (metres),
+  // with the step and the pair's persistent ids, in the order they broke.
+  struct Break {
+    long step;
+    Vec3 midpoint;
+    ParticleId a, b;
+  };
+  const std::vector<Break>& breaks() const { return breaks_; }
+
+  long disks_inserted() const { return disks_inserted_; }
+  std::size_t disks_growing() const { return growing_.size(); }
+  Real rigidity(Index particle) const { return rigidity_[particle]; }
+  Real threshold(Index particle) const { return threshold_[particle]; }  // +inf: never seeds
+  // Fraction of its reference pairs a particle has lost (0 for non-elastic particles).
+  Real damage(Index particle) const;
+
+ private:
+  struct GrowingDisk {
+    FractureDisk disk;              // at full radius, metres
+    int growth_steps = 6, grown = 0;
+    Index source_particle = -1;     // a seeded disk follows its particle (centre offset kept)
+    Vec3 offset = Vec3::Zero();
+    std::string source;
+    // Opacity given so far to each pair, by the pair's persistent ids, sorted.
+    std::vector<std::pair<std::pair<ParticleId, ParticleId>, Real>> given;
+    long pairs_touched = 0, pairs_broken = 0;
+  };
+  void seed_cracks(const System& system);
+  // This growth step's opacity increments of disk d, appended to `increments` (pair ids).
+  void grow(const System& system, GrowingDisk& d, std::vector<std::pair<Index, Real>>& increments);
+  std::vector<Index> stretched_pairs() const;
+
+  ElasticSolid* elastic_;
+  std::vector<std::optional<TearingParams>> params_;  // per material
+  std::vector<Real> rigidity_, threshold_;            // per particle, resolved
+  std::vector<long> opening_until_;                   // per particle: seeds no crack before this step
+  CutSchedule schedule_;
+  std::vector<GrowingDisk> pending_;                  // inserted, not yet grown
+  std::vector<GrowingDisk> growing_;
+  std::vector<TearRecord> finished_;
+  std::vector<Break> breaks_;
+  long disks_inserted_ = 0;
+  bool any_threshold_ = false;
+  Real max_support_ = 0;  // the largest kernel support of the elastic particles, metres
+  // Scratch, kept to avoid allocating every step.
+  std::vector<Index> query_;
+  std::vector<std::uint8_t> candidate_;
+};
+
+}  // namespace sph

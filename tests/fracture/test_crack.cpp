@@ -1,0 +1,127 @@
+// The crack criterion (paper section 3.1.2): principal stress and direction against the
+// analytic values, the Left/Right location bias (paper eqs. 3-4), the crack radius, and a bar
+// that breaks above tau and never below.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "fracture/crack_criterion.h"
+#include "fracture_helpers.h"
+
+namespace sph::test {
+namespace {
+
+// Uniaxial stress sigma_xx = E eps in a block deformed by x = Q diag(1 + eps, 1 - nu eps,
+// 1 - nu eps) X: every particle (the corrected gradient is exact for linear fields) has the
+// largest principal stress E eps along Q e_x.
+void check_uniaxial(const Mat3& Q) {
+  nlohmann::json j = block_scene(6, 5, 4);
+  const Real E = 1e5, nu = 0.3, eps = 1e-3;
+  auto system = make_system(j);
+  ElasticSolid& e = elastic_of(*system);
+  ParticleSet& p = system->particles();
+  const Mat3 F = Q * Vec3(1 + eps, 1 - nu * eps, 1 - nu * eps).asDiagonal();
+  for (std::size_t i = 0; i < p.size(); ++i) p.position[i] = F * p.position[i];
+  e.update_state(*system);
+  for (Index s = 0; s < static_cast<Index>(e.slots()); ++s) {
+    Vec3 direction;
+    const Real v = e.principal_stress(s, &direction);
+    EXPECT_NEAR(v, E * eps, 1e-6 * E * eps) << "slot " << s;
+    EXPECT_NEAR(std::abs(direction.dot(Q.col(0))), 1, 1e-9) << "slot " << s;
+    // The cheap bound never falls below the exact value.
+    EXPECT_GE(principal_stress_bound(e.stress(s)), v - 1e-9 * std::abs(v));
+  }
+}
+
+TEST(CrackCriterion, UniaxialPrincipalStressAndDirection) { check_uniaxial(Mat3::Identity()); }
+
+TEST(CrackCriterion, UniaxialInARotatedBody) {
+  check_uniaxial(Eigen::AngleAxisd(0.7, Vec3(1, 2, -0.5).normalized()).toRotationMatrix());
+}
+
+TEST(CrackCriterion, PrincipalStressOfAGivenTensor) {
+  Mat3 s;
+  s << 3, 1, 0, 1, 3, 0, 0, 0, -2;  // eigenvalues 4, 2, -2; the largest along (1, 1, 0)
+  Vec3 d;
+  EXPECT_NEAR(largest_principal_stress(s, &d), 4, 1e-12);
+  EXPECT_NEAR(std::abs(d.dot(Vec3(1, 1, 0).normalized())), 1, 1e-12);
+  EXPECT_GE(principal_stress_bound(s), 4);
+}
+
+TEST(CrackCriterion, TheLocationBiasMovesTowardTheStressedSide) {
+  // Two equal neighbours at the same distance either side of the plane through x_i.
+  const Vec3 xi = Vec3::Zero(), axis(0, 0, 1);
+  const Real h = 0.015;
+  auto sample = [](Real z, Real stress) { return StressSample{Vec3(0.002, 0, z), 1e-3, stress}; };
+  EXPECT_NEAR(stress_side_bias(xi, axis, h, {sample(0.01, 100), sample(-0.01, 100)}), 0, 1e-15);
+  const Real up = stress_side_bias(xi, axis, h, {sample(0.01, 300), sample(-0.01, 100)});
+  EXPECT_NEAR(up, 0.5, 1e-12);  // (300 - 100) / (300 + 100)
+  EXPECT_NEAR(stress_side_bias(xi, axis, h, {sample(0.01, 100), sample(-0.01, 300)}), -up, 1e-12);
+  // Only one side loaded: all the way; a nearer neighbour weighs more (W falls with distance).
+  EXPECT_NEAR(stress_side_bias(xi, axis, h, {sample(0.01, 100), sample(-0.01, 0)}), 1, 1e-12);
+  EXPECT_GT(stress_side_bias(xi, axis, h, {sample(0.004, 100), sample(-0.01, 100)}), 0);
+  EXPECT_EQ(stress_side_bias(xi, axis, h, {}), 0);
+}
+
+TEST(CrackCriterion, CrackRadiusGrowsWithTheOverloadUpToTheCap) {
+  TearingParams p;
+  p.crack_radius = 1, p.crack_radius_cap = 3;
+  const Real h = 0.02, tau = 500;
+  EXPECT_DOUBLE_EQ(crack_radius(p, tau, tau, h), h);
+  EXPECT_DOUBLE_EQ(crack_radius(p, 1.25 * tau, tau, h), 1.5 * h);
+  EXPECT_DOUBLE_EQ(crack_radius(p, 10 * tau, tau, h), 3 * h);
+  // Dimensionless: the same ratios give the same radius whatever the stress unit.
+  EXPECT_DOUBLE_EQ(crack_radius(p, 1.25e3 * tau, 1e3 * tau, h), 1.5 * h);
+}
+
+// A bar 0.2 m long held by handles on its end faces, pulled along x to `strain` over `ramp`
+// seconds and then held for `hold`.
+nlohmann::json pulled_bar(Real strain, Real ramp, Real hold, Real threshold) {
+  nlohmann::json j = block_scene(20, 4, 4);
+  const Real L = 0.2, pull = strain * L / 2;
+  j["materials"]["jelly"]["youngs_modulus"] = 1e4;
+  j["materials"]["jelly"]["damping_time"] = 2e-3;
+  j["materials"]["jelly"]["tearing"] = {{"threshold", threshold}};
+  j["solver"]["dt"] = 2e-4;
+  j["solver"].erase("steps");
+  j["solver"]["duration"] = ramp + hold;
+  auto handle = [&](const char* name, Real x0, Real x1, Real sign) {
+    return nlohmann::json{{"name", name},
+                          {"shape", {{"type", "box"}, {"min", {x0, -1, -1}}, {"max", {x1, 1, 1}}}},
+                          {"path",
+                           {{{"time", 0}, {"offset", {0, 0, 0}}},
+                            {{"time", ramp}, {"offset", {sign * pull, 0, 0}}}}}};
+  };
+  j["handles"] = {handle("left", -0.001, 0.011, -1), handle("right", 0.189, 0.201, 1)};
+  return j;
+}
+
+long run_for(System& system) { return std::lround(*system.scene().solver.duration / system.dt()); }
+
+TEST(CrackCriterion, ABarPulledAboveTauBreaks) {
+  // tau = E eps at 1% strain; pulled to 3%.
+  auto system = make_system(pulled_bar(0.03, 0.4, 0.1, 100));
+  run_steps(*system, static_cast<int>(run_for(*system)));
+  EXPECT_GT(tearing_of(*system).disks_inserted(), 0);
+  EXPECT_GT(elastic_of(*system).broken_pairs(), 0);
+  EXPECT_GE(elastic_of(*system).pieces(), 2);
+}
+
+TEST(CrackCriterion, ABarHeldAtHalfTauNeverLosesAPair) {
+  // Ramped to 0.5 % strain (half of tau = E x 1 %) and held for four times as long.
+  auto system = make_system(pulled_bar(0.005, 0.4, 1.6, 100));
+  Real largest = 0;
+  const ElasticSolid& e = elastic_of(*system);
+  for (long s = 0; s < run_for(*system); ++s) {
+    system->step();
+    for (Index k = 0; k < static_cast<Index>(e.slots()); ++k) largest = std::max(largest, e.principal_stress(k));
+  }
+  EXPECT_EQ(tearing_of(*system).disks_inserted(), 0);
+  EXPECT_EQ(e.broken_pairs(), 0);
+  EXPECT_EQ(e.pieces(), 1);
+  std::printf("bar held at half tau: largest principal stress %.1f Pa (tau 100)\n", largest);
+  EXPECT_LT(largest, 100);
+}
+
+}  // namespace
+}  // namespace sph::test

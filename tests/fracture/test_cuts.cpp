@@ -1,0 +1,147 @@
+// Scheduled cuts and cut paths: a clean cut separates a block, a soft one leaves threads;
+// momentum survives fracture.
+#include <gtest/gtest.h>
+
+#include "fracture/cut_schedule.h"
+#include "fracture_helpers.h"
+
+namespace sph::test {
+namespace {
+
+// Pairs whose segment between the particles' present positions (scene units, here metres)
+// crosses the plane x = x0 (particles never sit on it).
+struct Crossing {
+  int pairs = 0, partly_occluded = 0;
+};
+Crossing crossing_pairs(System& system, Real x0) {
+  const ElasticSolid& e = elastic_of(system);
+  const ParticleSet& p = system.particles();
+  Crossing c;
+  for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+    const Real xa = p.position[e.particle(e.pairs().pairs[k].a)].x();
+    const Real xb = p.position[e.particle(e.pairs().pairs[k].b)].x();
+    if ((xa < x0) == (xb < x0)) continue;
+    ++c.pairs;
+    const Real a = e.visibility(static_cast<Index>(k));
+    if (a > 0 && a < 1) ++c.partly_occluded;
+  }
+  return c;
+}
+
+TEST(ScheduledCut, ACleanCutThroughABlockLeavesTwoPieces) {
+  nlohmann::json j = block_scene(10, 6, 6);
+  // Right through: the disk's quarter radius at the first growth step already covers the
+  // 6 x 6 section.
+  j["cuts"] = {cut(Vec3(0.05, 0.03, 0.03), Vec3(1, 0, 0), 0.2, 1.0)};
+  auto system = make_system(j);
+  ASSERT_TRUE(has_tearing(*system));
+  EXPECT_EQ(elastic_of(*system).pieces(), 1);
+  const int before = crossing_pairs(*system, 0.05).pairs;
+  run_steps(*system, 8);
+  EXPECT_EQ(elastic_of(*system).pieces(), 2);
+  EXPECT_EQ(crossing_pairs(*system, 0.05).pairs, 0);
+  EXPECT_EQ(elastic_of(*system).broken_pairs(), before);
+  const auto done = tearing_of(*system).take_finished();
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].source, "cut0");
+  EXPECT_EQ(done[0].pairs_touched, before);
+  EXPECT_EQ(done[0].pairs_broken, before);
+}
+
+TEST(ScheduledCut, ASoftCutLeavesPartlyOccludedPairsAcross) {
+  nlohmann::json j = block_scene(10, 6, 6);
+  // A disk whose rim falls inside the section: gamma 0.3 gives an opaque core of 0.3 k and a
+  // ramp beyond, so pairs across the rim are only partly occluded.
+  j["cuts"] = {cut(Vec3(0.05, 0.03, 0.03), Vec3(1, 0, 0), 0.04, 0.3)};
+  auto system = make_system(j);
+  run_steps(*system, 8);
+  const Crossing c = crossing_pairs(*system, 0.05);
+  EXPECT_GT(c.pairs, 0);
+  EXPECT_GT(c.partly_occluded, 0);
+  EXPECT_GT(elastic_of(*system).broken_pairs(), 0);  // the core did break some
+  EXPECT_EQ(elastic_of(*system).pieces(), 1);         // held together by threads
+}
+
+TEST(ScheduledCut, CutsAreMadeInTheStepThatReachesTheirTime) {
+  nlohmann::json j = block_scene(6, 4, 4);
+  auto later = cut(Vec3(0.03, 0.02, 0.02), Vec3(1, 0, 0), 0.2, 1.0, 1);
+  later["time"] = 5.5e-4;  // dt 1e-4: made in the step from 5e-4 to 6e-4
+  j["cuts"] = {later};
+  auto system = make_system(j);
+  run_steps(*system, 5);
+  EXPECT_EQ(tearing_of(*system).disks_inserted(), 0);
+  EXPECT_EQ(elastic_of(*system).broken_pairs(), 0);
+  system->step();
+  EXPECT_EQ(tearing_of(*system).disks_inserted(), 1);
+  EXPECT_GT(elastic_of(*system).broken_pairs(), 0);
+}
+
+TEST(CutPath, DisksAlongThePolylineAtTheBladeTimes) {
+  CutPathDesc path;
+  path.name = "stroke";
+  path.start = 1, path.end = 3;
+  path.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0)};
+  path.depth = Vec3(0, 0, -1);
+  path.radius = 0.5, path.spacing = 0.5, path.rigidity = 0.7;
+  const auto disks = path_disks(path);
+  ASSERT_EQ(disks.size(), 5u);  // arc 0, 0.5, 1, 1.5, 2
+  for (std::size_t k = 0; k < disks.size(); ++k) {
+    EXPECT_NEAR(disks[k].time, 1 + k * 0.5, 1e-12);
+    EXPECT_EQ(disks[k].source, "stroke");
+    EXPECT_DOUBLE_EQ(disks[k].disk.rigidity, 0.7);
+    EXPECT_NEAR(disks[k].disk.axis.norm(), 1, 1e-15);
+    EXPECT_NEAR(disks[k].disk.axis.dot(path.depth), 0, 1e-15);  // the plane holds the depth...
+  }
+  EXPECT_NEAR((disks[1].disk.centre - Vec3(0.5, 0, 0)).norm(), 0, 1e-15);
+  EXPECT_NEAR(std::abs(disks[1].disk.axis.dot(Vec3(1, 0, 0))), 0, 1e-15);  // ...and the tangent
+  EXPECT_NEAR(std::abs(disks[1].disk.axis.y()), 1, 1e-15);
+  EXPECT_NEAR((disks[3].disk.centre - Vec3(1, 0.5, 0)).norm(), 0, 1e-15);
+  EXPECT_NEAR(std::abs(disks[3].disk.axis.x()), 1, 1e-15);
+  EXPECT_NEAR((disks[4].disk.centre - Vec3(1, 1, 0)).norm(), 0, 1e-15);
+  // The schedule hands them out step by step.
+  const CutSchedule schedule({}, {path}, 1.0);
+  EXPECT_EQ(schedule.due(0.9, 1.2).size(), 1u);
+  EXPECT_EQ(schedule.due(1.2, 2.2).size(), 2u);
+  EXPECT_EQ(schedule.due(3.0 + 1e-9, 9).size(), 0u);
+}
+
+TEST(CutPath, AStrokeAcrossTheTopSplitsABlock) {
+  nlohmann::json j = block_scene(10, 6, 4);
+  // From y = -0.01 to 0.07 over the block's top at x = 0.05, cutting down (-z) with disks that
+  // reach the bottom.
+  j["cut_paths"] = {{{"name", "scalpel"},
+                     {"start", 0},
+                     {"end", 4e-4},
+                     {"points", {{0.05, -0.01, 0.04}, {0.05, 0.07, 0.04}}},
+                     {"depth", {0, 0, -1}},
+                     {"radius", 0.06},
+                     {"rigidity", 1},
+                     {"growth_steps", 1}}};
+  auto system = make_system(j);
+  run_steps(*system, 6);
+  EXPECT_EQ(elastic_of(*system).pieces(), 2);
+  EXPECT_EQ(crossing_pairs(*system, 0.05).pairs, 0);
+}
+
+TEST(Fracture, LinearMomentumIsConservedThroughFracture) {
+  nlohmann::json j = block_scene(10, 6, 6);
+  j["solver"]["steps"] = 60;
+  j["cuts"] = {cut(Vec3(0.05, 0.03, 0.03), Vec3(1, 0.3, 0), 0.05, 0.5),
+               cut(Vec3(0.03, 0.03, 0.03), Vec3(0, 0, 1), 0.02, 1.0)};
+  auto system = make_system(j);
+  ParticleSet& p = system->particles();
+  // Pulled apart along x, with a drift and a spin: every pair force is at work.
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 x = p.position[i] - Vec3(0.05, 0.03, 0.03);
+    p.velocity[i] = p.velocity_eval[i] = Vec3(2 * x.x() + 0.1, -3 * x.z(), 3 * x.y());
+  }
+  const Vec3 before = total_momentum(*system);
+  Real scale = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) scale += p.mass[i] * p.velocity[i].norm();
+  run_steps(*system, 60);
+  EXPECT_GT(elastic_of(*system).broken_pairs(), 0);
+  EXPECT_LT((total_momentum(*system) - before).norm(), 1e-12 * scale);
+}
+
+}  // namespace
+}  // namespace sph::test

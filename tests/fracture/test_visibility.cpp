@@ -1,0 +1,141 @@
+// Visibility A_ij on the elastic pairs (paper eq. 1): stored once per pair, only growing,
+// read by the kernel as a lengthened reference distance, and the end of a pair at A = 1 or
+// beyond 2.5 h.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "common/kernels.h"
+#include "fracture_helpers.h"
+
+namespace sph::test {
+namespace {
+
+// A block that can tear (a threshold no stress reaches), so the tearing subsystem runs.
+nlohmann::json tearable_block(int nx, int ny, int nz, Real threshold = 1e12) {
+  nlohmann::json j = block_scene(nx, ny, nz);
+  j["materials"]["jelly"]["tearing"] = {{"threshold", threshold}};
+  return j;
+}
+
+using PairKey = std::pair<ParticleId, ParticleId>;
+std::map<PairKey, Real> visibility_by_ids(System& system) {
+  const ElasticSolid& e = elastic_of(system);
+  const ParticleSet& p = system.particles();
+  std::map<PairKey, Real> out;
+  for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+    const ParticleId a = p.id[e.particle(e.pairs().pairs[k].a)], b = p.id[e.particle(e.pairs().pairs[k].b)];
+    out[{std::min(a, b), std::max(a, b)}] = e.visibility(static_cast<Index>(k));
+  }
+  return out;
+}
+
+TEST(Visibility, LengthensTheKernelDistanceAndOnlyGrows) {
+  auto system = make_system(block_scene(4, 4, 4));
+  ElasticSolid& e = elastic_of(*system);
+  e.update_state(*system);
+  const Index k = 5;
+  const Real r = (e.reference_position(e.pairs().pairs[k].b) - e.reference_position(e.pairs().pairs[k].a)).norm();
+  const Real h = e.pair_support(k);
+  const CubicSplineKernel kernel(h);
+  EXPECT_DOUBLE_EQ(e.visibility(k), 0);
+  EXPECT_DOUBLE_EQ(e.pair_kernel(k), kernel.value(r));
+  e.change_visibility({{k, 0.25}}, {});
+  EXPECT_DOUBLE_EQ(e.visibility(k), 0.25);
+  EXPECT_DOUBLE_EQ(e.pair_kernel(k), kernel.value(r + 0.25 * h));  // paper eq. 1
+  // A never decreases: a negative or zero increment changes nothing.
+  e.change_visibility({{k, -0.2}, {k, 0}}, {});
+  EXPECT_DOUBLE_EQ(e.visibility(k), 0.25);
+  e.change_visibility({{k, 0.1}, {k, 0.15}}, {});  // increments of one call add up
+  EXPECT_DOUBLE_EQ(e.visibility(k), 0.5);
+}
+
+TEST(Visibility, APairIsDroppedExactlyAtOne) {
+  auto system = make_system(block_scene(3, 3, 3));
+  ElasticSolid& e = elastic_of(*system);
+  e.update_state(*system);
+  const std::size_t pairs = e.pairs().pairs.size();
+  const Index a = e.pairs().pairs[0].a, b = e.pairs().pairs[0].b;
+  const int count_a = e.pair_count(a);
+  auto dropped = e.change_visibility({{0, 0.75}}, {});
+  EXPECT_TRUE(dropped.empty());
+  EXPECT_EQ(e.pairs().pairs.size(), pairs);
+  dropped = e.change_visibility({{0, 0.25}}, {});  // 0.75 + 0.25 = 1 exactly
+  ASSERT_EQ(dropped.size(), 1u);
+  EXPECT_EQ(dropped[0].id, 0);
+  EXPECT_EQ(e.pairs().pairs.size(), pairs - 1);
+  EXPECT_EQ(e.pair_count(a), count_a - 1);
+  EXPECT_EQ(e.broken_pairs(), 1);
+  // Gone from both neighbourhoods.
+  for (Index s : {a, b})
+    for (std::uint32_t k = e.pairs().offset[s]; k < e.pairs().offset[s + 1]; ++k)
+      EXPECT_NE(e.pairs().other_slot[k], s == a ? b : a);
+  // Increments past 1 are capped: the visibility of a kept pair stays in [0, 1].
+  e.change_visibility({{1, 0.6}, {1, 0.6}}, {});
+  EXPECT_EQ(e.pairs().pairs.size(), pairs - 2);
+}
+
+TEST(Visibility, APairIsDroppedBeyondTwoAndAHalfSupports) {
+  for (const Real stretch : {2.49, 2.51}) {
+    auto system = make_system(tearable_block(2, 1, 1));
+    ElasticSolid& e = elastic_of(*system);
+    ASSERT_EQ(e.pairs().pairs.size(), 1u);
+    const Real h = e.pair_support(0);
+    ParticleSet& p = system->particles();
+    const Index moved = e.particle(e.pairs().pairs[0].b), other = e.particle(e.pairs().pairs[0].a);
+    p.position[moved] = p.position[other] + Vec3(stretch * h, 0, 0);
+    system->step();
+    EXPECT_EQ(e.pairs().pairs.size(), stretch < 2.5 ? 1u : 0u) << "at " << stretch << " h";
+    EXPECT_EQ(e.broken_pairs(), stretch < 2.5 ? 0 : 1);
+  }
+}
+
+TEST(Visibility, ForcesStayAntisymmetricWithPartlyOccludedPairs) {
+  auto system = make_system(block_scene(5, 4, 4));
+  ElasticSolid& e = elastic_of(*system);
+  ParticleSet& p = system->particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {  // a smooth, non-affine deformation
+    const Vec3 x = p.position[i];
+    p.position[i] += Vec3(0.05 * x.y() * x.y() / 0.04, 0.02 * x.x(), 0.03 * std::sin(20 * x.x()) * 0.01);
+  }
+  elastic_accelerations(*system);
+  std::vector<std::pair<Index, Real>> inc;
+  for (Index k = 0; k < static_cast<Index>(e.pairs().pairs.size()); k += 3) inc.emplace_back(k, 0.1 + 0.8 * (k % 7) / 7.0);
+  e.change_visibility(inc, {});
+  elastic_accelerations(*system);
+  Vec3 sum = Vec3::Zero();
+  Real magnitude = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    sum += p.mass[i] * p.acceleration[i];
+    magnitude += p.mass[i] * p.acceleration[i].norm();
+  }
+  ASSERT_GT(magnitude, 0);
+  EXPECT_LT(sum.norm(), 1e-12 * magnitude);
+}
+
+TEST(Visibility, AGrowingDiskGivesEachPairWhatOneFullInsertionGives) {
+  // At rest and without gravity the particles do not move, so the disk sees the same
+  // segments at every growth step.
+  auto run = [](int growth_steps) {
+    nlohmann::json j = tearable_block(10, 6, 6);
+    j["cuts"] = {cut(Vec3(0.05, 0.03, 0.03), Vec3(1, 0.2, 0.1), 0.03, 0.4, growth_steps)};
+    auto system = make_system(j);
+    run_steps(*system, growth_steps + 1);
+    return std::make_pair(visibility_by_ids(*system), elastic_of(*system).broken_pairs());
+  };
+  const auto [grown, grown_broken] = run(6);
+  const auto [once, once_broken] = run(1);
+  EXPECT_EQ(grown_broken, once_broken);
+  EXPECT_GT(once_broken, 0);
+  ASSERT_EQ(grown.size(), once.size());
+  int partial = 0;
+  for (const auto& [key, a] : once) {
+    ASSERT_TRUE(grown.count(key));
+    EXPECT_NEAR(grown.at(key), a, 1e-12);
+    if (a > 0 && a < 1) ++partial;
+  }
+  EXPECT_GT(partial, 0);  // gamma 0.4 leaves a feathered rim of partly occluded pairs
+}
+
+}  // namespace
+}  // namespace sph::test
