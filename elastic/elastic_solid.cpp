@@ -22,6 +22,11 @@ Mat3 hooke(const ElasticParams& e, const Mat3& eps) {
 // (a single-layer sheet has an exact zero across the sheet; an edge particle's weak
 // direction would otherwise amplify noise into large forces).
 constexpr Real kCorrectionRankTolerance = 1e-3;
+// Once a particle has lost reference pairs (tearing), its correction is bounded: eigenvalues
+// of B (about 1 in a full neighbourhood) count as at least this much, so |L| <= 1 / floor. A
+// torn neighbourhood's B has weak directions that a plain inverse would amplify into forces
+// beyond the explicit limit (measured: the 24k tear blew up without the bound).
+constexpr Real kDamagedCorrectionFloor = 0.5;
 }  // namespace
 
 ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<ElasticParams>> params,
@@ -125,10 +130,13 @@ void ElasticSolid::compute_correction(Index s) {
   Eigen::SelfAdjointEigenSolver<Mat3> eig(B);
   const Vec3 lambda = eig.eigenvalues();
   const Real largest = lambda.cwiseAbs().maxCoeff();
+  const bool damaged = !reference_pair_count_.empty() && pair_count(s) < reference_pair_count_[s];
   Mat3 inverse = Mat3::Zero();
   for (int c = 0; c < 3; ++c)
-    if (largest > 0 && lambda[c] > kCorrectionRankTolerance * largest)
-      inverse += (1 / lambda[c]) * eig.eigenvectors().col(c) * eig.eigenvectors().col(c).transpose();
+    if (largest > 0 && lambda[c] > kCorrectionRankTolerance * largest) {
+      const Real l = damaged ? std::max(lambda[c], kDamagedCorrectionFloor) : lambda[c];
+      inverse += (1 / l) * eig.eigenvectors().col(c) * eig.eigenvectors().col(c).transpose();
+    }
   correction_[s] = inverse;
   reference_projector_[s] = B * inverse.transpose();
 }
@@ -395,24 +403,49 @@ Real ElasticSolid::principal_stress(Index slot, Vec3* direction) const {
   return eig.eigenvalues()[2];
 }
 
-long ElasticSolid::pieces() const {
-  const std::size_t n = particle_.size();
+namespace {
+// Union-find over the pair graph: each slot's root (the smallest slot of its component).
+std::vector<Index> component_roots(const ReferencePairs& pairs, std::size_t n) {
   std::vector<Index> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](Index x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  for (const auto& pr : pairs_.pairs) {
+  for (const auto& pr : pairs.pairs) {
     const Index a = find(pr.a), b = find(pr.b);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
+  for (std::size_t s = 0; s < n; ++s) parent[s] = find(static_cast<Index>(s));
+  return parent;
+}
+}  // namespace
+
+long ElasticSolid::pieces() const {
+  const std::size_t n = particle_.size();
+  const std::vector<Index> root = component_roots(pairs_, n);
   std::vector<int> size(n, 0);
-  for (std::size_t s = 0; s < n; ++s) ++size[find(static_cast<Index>(s))];
+  for (std::size_t s = 0; s < n; ++s) ++size[root[s]];
   long count = 0;
   for (std::size_t s = 0; s < n; ++s)
     if (size[s] >= 2) ++count;
   return count;
+}
+
+std::vector<Index> ElasticSolid::piece_labels() const {
+  const std::size_t n = particle_.size();
+  const std::vector<Index> root = component_roots(pairs_, n);
+  std::vector<Index> size(n, 0);
+  for (std::size_t s = 0; s < n; ++s) ++size[root[s]];
+  std::vector<Index> roots;
+  for (std::size_t s = 0; s < n; ++s)
+    if (root[s] == static_cast<Index>(s) && size[s] >= 2) roots.push_back(static_cast<Index>(s));
+  std::stable_sort(roots.begin(), roots.end(), [&](Index a, Index b) { return size[a] > size[b]; });
+  std::vector<Index> rank(n, -1);
+  for (std::size_t k = 0; k < roots.size(); ++k) rank[roots[k]] = static_cast<Index>(k);
+  std::vector<Index> label(n);
+  for (std::size_t s = 0; s < n; ++s) label[s] = rank[root[s]];
+  return label;
 }
 
 void ElasticSolid::add_statistics(const System& system, StatisticsMap& out) const {

@@ -56,6 +56,9 @@ class ElasticSolid : public Extension {
   long svd_fallbacks() const { return svd_fallbacks_; }
   // Connected components of at least two particles in the pair graph.
   long pieces() const;
+  // Per slot, its piece: 0 the largest, 1 the next (ties: the one holding the smaller slot),
+  // ...; -1 for a particle with no pairs left.
+  std::vector<Index> piece_labels() const;
 
   // --- topology, as the tearing subsystem (fracture/) changes it ---
   // Visibility A of pair k in [0, 1] (paper eq. 1): 0 sees fully, and the kernel reads the

@@ -27,12 +27,17 @@ Real principal_stress_bound(const Mat3& s) {
 
 Real stress_side_bias(const Vec3& xi, const Vec3& axis, Real h, const std::vector<StressSample>& neighbours) {
   const CubicSplineKernel kernel(h);
-  Real left = 0, right = 0;
+  Real left = 0, right = 0, left_weight = 0, right_weight = 0;
   for (const auto& n : neighbours) {
     const Vec3 d = n.position - xi;
-    const Real weighted = n.mass * n.principal * kernel.value(d.norm());
-    (d.dot(axis) >= 0 ? right : left) += weighted;
+    const Real w = n.mass * kernel.value(d.norm());
+    if (d.dot(axis) >= 0) right += w * n.principal, right_weight += w;
+    else left += w * n.principal, left_weight += w;
   }
+  if (!(left_weight > 0) && !(right_weight > 0)) return 0;
+  if (!(left_weight > 0)) return 1;
+  if (!(right_weight > 0)) return -1;
+  left /= left_weight, right /= right_weight;
   const Real scale = std::abs(left) + std::abs(right);
   return scale > 0 ? (right - left) / scale : 0;
 }

@@ -25,10 +25,13 @@ struct StressSample {
   Real principal;   // its largest principal stress v_j, Pa
 };
 
-// Paper eqs. 3-4: V_left and V_right are the sums of m_j v_j W(|x_j - x_i|, h) over the
-// neighbours on either side of the plane through x_i with normal `axis` ("right": the side
-// the axis points to). Returns (V_right - V_left) / (|V_left| + |V_right|), in [-1, 1]: the
-// normalised direction, along the axis, toward the more stressed side (0 when balanced).
+// Paper eqs. 3-4 weigh the stress on either side of the plane through x_i with normal
+// `axis` ("right": the side the axis points to) by m_j v_j W(|x_j - x_i|, h). We divide each
+// side's sum by its weight sum m_j W: the paper's plain sums favour whichever side has more
+// neighbours, and next to a crack that is always the side away from it, so cracks would
+// step sideways into parallel ones. Returns (V_right - V_left) / (|V_left| + |V_right|) of
+// those weighted means, in [-1, 1]; +1 or -1 toward the only side that has neighbours; 0
+// when balanced or when there are none.
 Real stress_side_bias(const Vec3& xi, const Vec3& axis, Real h, const std::vector<StressSample>& neighbours);
 
 // Crack radius k for a principal stress v above tau, with h the particle's kernel support:

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
+
+#include <Eigen/Eigenvalues>
 
 #include "fluids/system.h"
 #include "fracture/crack_criterion.h"
@@ -60,7 +63,8 @@ Real Tearing::damage(Index particle) const {
 
 // Paper section 3.1.2. Only local maxima of v / tau seed (ties to the smaller id), so a
 // stress concentration opens one crack rather than one per overloaded particle in a step;
-// a particle whose own crack is still growing seeds none.
+// a particle whose crack is still growing (it seeded it, or the disk has reached one of its
+// pairs) seeds none, so a crack runs from its tip instead of sprouting beside itself.
 void Tearing::seed_cracks(const System& system) {
   const ElasticSolid& e = *elastic_;
   const ParticleSet& p = system.particles();
@@ -81,23 +85,29 @@ void Tearing::seed_cracks(const System& system) {
     return principal[s];
   };
   const ReferencePairs& pairs = e.pairs();
-  std::vector<StressSample> samples;
+  // Decide every seed before any disk exists, so a crack seeded this step does not take its
+  // particle out of its neighbours' comparison.
+  std::vector<Index> seeds;
   for (Index s = 0; s < n; ++s) {
     if (!candidate_[s]) continue;
     const Index i = e.particle(s);
-    Vec3 direction;
-    const Real v = largest_principal_stress(e.stress(s), &direction);
-    principal[s] = v;
+    const Real v = principal_of(s);
     if (!(v > threshold_[i])) continue;
     const Real ratio = v / threshold_[i];
     bool local_max = true;
     for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1] && local_max; ++k) {
       const Index t = pairs.other_slot[k], j = e.particle(t);
-      if (!candidate_[t] || opening_until_[j] > step) continue;
+      if (!candidate_[t]) continue;
       const Real other = principal_of(t) / threshold_[j];
       if (other > ratio || (other == ratio && p.id[j] < p.id[i])) local_max = false;
     }
-    if (!local_max) continue;
+    if (local_max) seeds.push_back(s);
+  }
+  std::vector<StressSample> samples;
+  for (Index s : seeds) {
+    const Index i = e.particle(s);
+    Vec3 direction;
+    const Real v = largest_principal_stress(e.stress(s), &direction);
     // The crack plane's normal: the principal direction, rotated into the current frame.
     const Vec3 axis = (e.rotation(s) * direction).normalized();
     const Vec3 xi = e.current_position(s);
@@ -109,10 +119,18 @@ void Tearing::seed_cracks(const System& system) {
     const Real h = e.support(s);
     const std::size_t m = static_cast<std::size_t>(p.material[i]);
     const TearingParams tp = m < params_.size() && params_[m] ? *params_[m] : TearingParams{};
+    // The centre leaves the particle toward the more stressed side, by at most location_bias
+    // of the nearest reference spacing: a plane through the particle itself would cut its
+    // pairs on whichever side the eigenvector's arbitrary sign picks, and two particles
+    // facing each other across a crack tip would then start two parallel cracks.
+    Real spacing = std::numeric_limits<Real>::infinity();
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k)
+      spacing = std::min(spacing, (e.reference_position(pairs.other_slot[k]) - e.reference_position(s)).norm());
+    if (!std::isfinite(spacing)) continue;  // no pairs left: nothing to cut
     const Real bias = stress_side_bias(xi, axis, h, samples);
     FractureDisk disk;
     disk.axis = axis;
-    disk.centre = xi + (bias * tp.location_bias * h) * axis;
+    disk.centre = xi + (bias * tp.location_bias * spacing) * axis;
     disk.radius = crack_radius(tp, v, threshold_[i], h);
     disk.rigidity = rigidity_[i];
     insert(disk, tp.growth_steps, std::to_string(p.id[i]));
@@ -160,6 +178,10 @@ void Tearing::grow(const System& system, GrowingDisk& d, std::vector<std::pair<I
         it = d.given.insert(it, {key, 0});
         ++d.pairs_touched;
       }
+      // The particles a growing disk reaches belong to its crack: none seeds another while it
+      // is still opening.
+      const long opening = system.step_count() + (d.growth_steps - d.grown);
+      for (Index end : {e.particle(s), e.particle(t)}) opening_until_[end] = std::max(opening_until_[end], opening);
       // Each growth step adds only the increase over what this disk already gave the pair.
       const Real increase = alpha - it->second;
       if (!(increase > 0)) continue;
@@ -248,8 +270,41 @@ void Tearing::on_particles_changed(const std::vector<Index>& old_to_new, std::si
   for (auto& d : growing_) remap(d);
 }
 
-void Tearing::add_statistics(const System&, StatisticsMap& out) const {
+Real Tearing::crack_roughness(const System& system, long* count) const {
+  const ElasticSolid& e = *elastic_;
+  const ParticleSet& p = system.particles();
+  const std::vector<Index> label = e.piece_labels();
+  std::unordered_map<ParticleId, Index> piece_of;
+  piece_of.reserve(e.slots());
+  for (std::size_t s = 0; s < e.slots(); ++s) piece_of[p.id[e.particle(static_cast<Index>(s))]] = label[s];
+  std::vector<Vec3> points;
+  for (const Break& b : breaks_) {
+    const auto ia = piece_of.find(b.a), ib = piece_of.find(b.b);
+    if (ia == piece_of.end() || ib == piece_of.end()) continue;
+    const Index pa = ia->second, pb = ib->second;
+    if ((pa == 0 && pb == 1) || (pa == 1 && pb == 0)) points.push_back(b.midpoint);
+  }
+  if (count) *count = static_cast<long>(points.size());
+  if (points.size() < 3) return 0;
+  Vec3 mean = Vec3::Zero();
+  for (const Vec3& x : points) mean += x;
+  mean /= static_cast<Real>(points.size());
+  Mat3 scatter = Mat3::Zero();
+  for (const Vec3& x : points) scatter += (x - mean) * (x - mean).transpose();
+  // The best-fit plane's normal is the direction of least scatter; the mean squared distance
+  // from it is that eigenvalue over the count.
+  const Real least = Eigen::SelfAdjointEigenSolver<Mat3>(scatter).eigenvalues()[0];
+  return std::sqrt(std::max<Real>(least, 0) / static_cast<Real>(points.size())) / max_support_;
+}
+
+void Tearing::add_statistics(const System& system, StatisticsMap& out) const {
   out["disks"] = static_cast<double>(disks_inserted_);
+  long count = 0;
+  out["crack_roughness"] = crack_roughness(system, &count);
+  out["crack_pairs"] = static_cast<double>(count);
+  const std::vector<Index> label = elastic_->piece_labels();
+  out["largest_piece"] = static_cast<double>(std::count(label.begin(), label.end(), 0));
+  out["second_piece"] = static_cast<double>(std::count(label.begin(), label.end(), 1));
   out["disks_growing"] = static_cast<double>(growing_.size() + pending_.size());
 }
 
@@ -258,6 +313,11 @@ void Tearing::add_frame_arrays(const System& system, std::vector<ExtensionArray>
   ExtensionArray damage_array{"damage", 1, std::vector<double>(n, 0.0)};
   for (std::size_t i = 0; i < n; ++i) damage_array.values[i] = damage(static_cast<Index>(i));
   out.push_back(std::move(damage_array));
+  // Which piece each particle belongs to (0 the largest; -1 alone or not elastic).
+  ExtensionArray piece{"piece", 1, std::vector<double>(n, -1.0)};
+  const std::vector<Index> label = elastic_->piece_labels();
+  for (std::size_t s = 0; s < label.size(); ++s) piece.values[elastic_->particle(static_cast<Index>(s))] = label[s];
+  out.push_back(std::move(piece));
 }
 
 }  // namespace sph

@@ -60,6 +60,12 @@ class Tearing : public Extension {
   };
   const std::vector<Break>& breaks() const { return breaks_; }
 
+  // The roughness of the tear between the two largest pieces: the RMS distance (in units of
+  // the largest kernel support h) of the midpoints of the broken pairs that joined them from
+  // their best-fit plane. `count`: how many such pairs (0: the pieces are not apart, and the
+  // roughness is 0).
+  Real crack_roughness(const System& system, long* count = nullptr) const;
+
   long disks_inserted() const { return disks_inserted_; }
   std::size_t disks_growing() const { return growing_.size(); }
   Real rigidity(Index particle) const { return rigidity_[particle]; }

@@ -18,8 +18,8 @@ void register_tearing_fields(MaterialRegistry& registry) {
             .description = "k = crack_radius h (1 + 2 (v - tau) / tau), h the kernel support"});
   s->field({.name = "crack_radius_cap", .type = FieldType::Number, .default_value = 3.0, .min = 0.0,
             .min_exclusive = true, .unit = "supports", .description = "largest k, in kernel supports"});
-  s->field({.name = "location_bias", .type = FieldType::Number, .default_value = 0.25, .min = 0.0, .max = 1.0,
-            .unit = "supports",
+  s->field({.name = "location_bias", .type = FieldType::Number, .default_value = 0.5, .min = 0.0, .max = 1.0,
+            .unit = "spacings",
             .description = "largest shift of a crack's centre toward the more stressed side (paper eqs. 3-4)"});
   registry.add_field("elastic", {.name = "tearing", .type = FieldType::Object,
                                  .description = "the material tears: crack criterion and style", .optional = true,

@@ -20,8 +20,9 @@ struct TearingParams {
   Real crack_radius = 1;
   Real crack_radius_cap = 3;
   // How far the Left/Right stress bias (paper eqs. 3-4) can move a crack's centre from the
-  // seeding particle along the crack normal, in kernel supports.
-  Real location_bias = 0.25;
+  // seeding particle along the crack normal, in nearest reference spacings (0.5: up to the
+  // plane halfway to the next layer of particles).
+  Real location_bias = 0.5;
 };
 
 // Adds the optional "tearing" block to the "elastic" kind's schema.

@@ -303,6 +303,12 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
       {"state_hash", hash_hex},
       {"status", status},
   };
+  if (tearing) {
+    summary["crack_roughness"] = stat("crack_roughness");  // in kernel supports h
+    summary["crack_pairs"] = stat("crack_pairs");
+    summary["largest_piece"] = stat("largest_piece");  // particles
+    summary["second_piece"] = stat("second_piece");
+  }
   if (status != "ok") summary["diagnostic"] = diagnostic;
   write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
   std::printf("%s: %s, %zu particles, %ld steps, %.3f s simulated in %.2f s wall (%.3f ms/step median), output in %s\n",

@@ -57,9 +57,16 @@ TEST(CrackCriterion, TheLocationBiasMovesTowardTheStressedSide) {
   const Real up = stress_side_bias(xi, axis, h, {sample(0.01, 300), sample(-0.01, 100)});
   EXPECT_NEAR(up, 0.5, 1e-12);  // (300 - 100) / (300 + 100)
   EXPECT_NEAR(stress_side_bias(xi, axis, h, {sample(0.01, 100), sample(-0.01, 300)}), -up, 1e-12);
-  // Only one side loaded: all the way; a nearer neighbour weighs more (W falls with distance).
+  // Only one side loaded: all the way.
   EXPECT_NEAR(stress_side_bias(xi, axis, h, {sample(0.01, 100), sample(-0.01, 0)}), 1, 1e-12);
-  EXPECT_GT(stress_side_bias(xi, axis, h, {sample(0.004, 100), sample(-0.01, 100)}), 0);
+  // Each side's stress is its W-weighted mean, so a nearer neighbour weighs more and the
+  // number of neighbours on a side does not count (next to a crack one side has few).
+  const Real near_loaded = stress_side_bias(xi, axis, h, {sample(0.004, 300), sample(0.01, 100), sample(-0.01, 200)});
+  EXPECT_GT(near_loaded, 0);
+  EXPECT_NEAR(stress_side_bias(xi, axis, h, {sample(0.01, 100), sample(0.01, 100), sample(0.01, 100), sample(-0.01, 300)}),
+              -up, 1e-12);
+  // Neighbours on one side only (the other is a free surface or a crack): toward them.
+  EXPECT_EQ(stress_side_bias(xi, axis, h, {sample(-0.01, 50)}), -1);
   EXPECT_EQ(stress_side_bias(xi, axis, h, {}), 0);
 }
 
