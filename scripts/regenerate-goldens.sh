@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rewrites the golden records tests/golden/<scene>.json for every scene in scenes/fluids/, and
-# tests/golden/elastic/<scene>.json for every scene in scenes/elastic/.
+# tests/golden/<folder>/<scene>.json for every scene in scenes/elastic/ and scenes/tearing/.
 #
 #   scripts/regenerate-goldens.sh [PATH_TO_SPH]      (default: build/apps/sph)
 #
@@ -27,15 +27,18 @@ steps_for() {
   case "$1" in
     swirl_stream) echo 1000 ;;
     drain) echo 900 ;;
+    # The small tearing scenes (at most 700 particles, dt 5 ms) run until their tears have
+    # happened; the two 24k Figure 1 analogues stop soon after theirs starts.
+    hanging_thread|peeled_sheet|support_bar) echo 300 ;;
     *) echo 150 ;;
   esac
 }
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$root/tests/golden/elastic"
+mkdir -p "$root/tests/golden/elastic" "$root/tests/golden/tearing"
 
-for scene in "$root"/scenes/fluids/*.json "$root"/scenes/elastic/*.json; do
+for scene in "$root"/scenes/fluids/*.json "$root"/scenes/elastic/*.json "$root"/scenes/tearing/*.json; do
   name="$(basename "$scene" .json)"
   folder="$(basename "$(dirname "$scene")")"
   golden_dir="$root/tests/golden"

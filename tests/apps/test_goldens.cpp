@@ -32,7 +32,8 @@ std::vector<std::string> scenes_in(const std::string& folder) {
 std::vector<std::string> fluid_scenes() { return scenes_in("fluids"); }
 std::vector<std::string> golden_scenes() {
   auto all = scenes_in("fluids");
-  for (const auto& s : scenes_in("elastic")) all.push_back(s);
+  for (const char* folder : {"elastic", "tearing"})
+    for (const auto& s : scenes_in(folder)) all.push_back(s);
   return all;
 }
 std::string golden_of(const std::string& scene) {
@@ -57,11 +58,14 @@ TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
     EXPECT_TRUE(fs::exists(source_path(golden_of(scene))))
         << "scenes/" << scene << ".json has no golden record " << golden_of(scene) << ".\n"
         << kHowToRegenerate;
-  for (const auto& e : fs::directory_iterator(source_path("tests/golden/elastic"))) {
-    if (e.path().extension() != ".json") continue;
-    EXPECT_TRUE(fs::exists(source_path("scenes/elastic/" + e.path().filename().string())))
-        << "golden elastic/" << e.path().filename() << " has no scene in scenes/elastic/ (remove it)";
-  }
+  EXPECT_GE(scenes_in("tearing").size(), 5u);
+  for (const std::string folder : {"elastic", "tearing"})
+    for (const auto& e : fs::directory_iterator(source_path("tests/golden/" + folder))) {
+      if (e.path().extension() != ".json") continue;
+      EXPECT_TRUE(fs::exists(source_path("scenes/" + folder + "/" + e.path().filename().string())))
+          << "golden " << folder << "/" << e.path().filename() << " has no scene in scenes/" << folder
+          << "/ (remove it)";
+    }
   for (const auto& e : fs::directory_iterator(source_path("tests/golden"))) {
     if (e.path().extension() != ".json") continue;
     EXPECT_TRUE(fs::exists(source_path("scenes/fluids/" + e.path().filename().string())))
