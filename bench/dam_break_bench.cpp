@@ -18,7 +18,9 @@
 
 #include "common/scene_parse.h"
 #include "runner/build.h"
+#include "cases.h"
 
+namespace sph_bench {
 namespace {
 
 struct Case {
@@ -86,7 +88,9 @@ void BM_DamBreak(benchmark::State& state, int which, int threads) {
   state.counters["integrate_ms"] = median_ms(integrate);
 }
 
-void register_cases() {
+}  // namespace
+
+void register_dam_break_cases() {
   for (int which : {0, 1})
     for (int threads : {1, 2}) {
       const Case& c = dam_break_case(which);
@@ -99,13 +103,4 @@ void register_cases() {
     }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  register_cases();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+}  // namespace sph_bench

@@ -74,6 +74,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
     if (e && e->hourglass > 0) any_hourglass_ = true;
   compute_kernel_data();
   compute_corrections();
+  overstretched_.assign(n, 0);
   reference_pair_count_.resize(n);
   for (std::size_t s = 0; s < n; ++s) reference_pair_count_[s] = static_cast<std::uint16_t>(pair_count(static_cast<Index>(s)));
 }
@@ -84,10 +85,6 @@ void ElasticSolid::compute_kernel_data() {
   pair_hourglass_.resize(pairs_.pairs.size());
   visibility_.assign(pairs_.pairs.size(), 0);
   for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) compute_pair_kernel_data(k);
-}
-
-Real ElasticSolid::pair_support(Index k) const {
-  return std::min(support_[pairs_.pairs[k].a], support_[pairs_.pairs[k].b]);
 }
 
 // The kernel of pair k at its reference distance, lengthened by the visibility (paper eq. 1:
@@ -152,19 +149,23 @@ ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>&
   // was kept from the reference state.
   const Vec4 xi = x[s], vi = v[s], Xi = reference4_[s];
   Mat43 A = Mat43::Zero(), Cx = Mat43::Zero(), Cv = Mat43::Zero();
+  SlotState st;
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
     const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
     const Vec4 X = reference4_[t] - Xi;
     const Vec4 xm = (mass_[t] * pair_w_[pk]) * (x[t] - xi);
     const Real c = volume_[t] * pair_dw_[pk];
     const Vec4 xc = c * (x[t] - xi), vc = c * (v[t] - vi);
+    if (break_length_ > 0) {
+      const Real limit = break_length_ * std::min(support_[s], support_[t]);
+      if ((x[t] - xi).squaredNorm() > limit * limit) st.overstretched = true;
+    }
     for (int col = 0; col < 3; ++col) {
       A.col(col) += X[col] * xm;
       Cx.col(col) += X[col] * xc;
       Cv.col(col) += X[col] * vc;
     }
   }
-  SlotState st;
   const RotationResult rot = extract_rotation(A.topRows<3>(), warm_start);
   st.used_svd = rot.used_svd;
   st.rotation = rot.rotation;
@@ -225,11 +226,28 @@ void ElasticSolid::update_state(System& system) {
     hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
     damping_power_[s] = st.damping_power;
     strain_rate_[s] = st.strain_rate;
+    if (break_length_ > 0) overstretched_[s] = st.overstretched;
   }
   svd_fallbacks_ += fallbacks;
   Real power = 0;  // serial, in slot order: the same bits at any thread count
   for (Index s = 0; s < n; ++s) power += damping_power_[s];
   dissipated_ += power * system.dt();
+}
+
+std::vector<Index> ElasticSolid::overstretched_pairs() const {
+  std::vector<Index> out;
+  if (!(break_length_ > 0)) return out;
+  for (std::size_t s = 0; s < particle_.size(); ++s) {
+    if (!overstretched_[s]) continue;
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+      if (pairs_.pairs[pk].a != static_cast<Index>(s)) continue;  // once, from its first end (both ends flag it)
+      const Real limit = break_length_ * std::min(support_[s], support_[t]);
+      if ((current_[t] - current_[s]).squaredNorm() > limit * limit) out.push_back(pk);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 void ElasticSolid::refresh_slot(Index s) {
@@ -245,52 +263,77 @@ void ElasticSolid::refresh_slot(Index s) {
   strain_rate_[s] = st.strain_rate;
 }
 
-std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(const std::vector<std::pair<Index, Real>>& increments,
-                                                   const std::vector<Index>& drop) {
-  const std::size_t m = pairs_.pairs.size();
-  std::vector<std::uint8_t> gone(m, 0), changed(m, 0);
+std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
+    const std::vector<std::pair<Index, Real>>& increments, const std::vector<Index>& drop) {
+  // Only the pairs named are visited (no sweep over every pair unless one goes).
+  std::vector<Index> involved;
+  involved.reserve(increments.size() + drop.size());
   for (const auto& [k, amount] : increments) {
     if (!(amount > 0)) continue;
     visibility_[k] = std::min<Real>(1, visibility_[k] + amount);
-    changed[k] = 1;
-    if (visibility_[k] >= 1) gone[k] = 1;
+    involved.push_back(k);
   }
-  for (Index k : drop) gone[k] = 1;
+  std::vector<Index> dropping(drop);
+  for (Index k : involved)
+    if (visibility_[k] >= 1) dropping.push_back(k);
+  for (Index k : drop) involved.push_back(k);
+  if (involved.empty()) return {};
+  std::sort(involved.begin(), involved.end());
+  involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
+  std::sort(dropping.begin(), dropping.end());
+  dropping.erase(std::unique(dropping.begin(), dropping.end()), dropping.end());
+
   std::vector<DroppedPair> dropped;
+  dropped.reserve(dropping.size());
   std::vector<Index> touched_slots;
-  for (std::size_t k = 0; k < m; ++k) {
-    if (!gone[k] && !changed[k]) continue;
-    if (gone[k]) dropped.push_back({static_cast<Index>(k), pairs_.pairs[k].a, pairs_.pairs[k].b});
+  touched_slots.reserve(2 * involved.size());
+  for (Index k : involved) {
+    if (std::binary_search(dropping.begin(), dropping.end(), k)) dropped.push_back({k, pairs_.pairs[k].a, pairs_.pairs[k].b});
     else compute_pair_kernel_data(k);
     touched_slots.push_back(pairs_.pairs[k].a);
     touched_slots.push_back(pairs_.pairs[k].b);
   }
-  if (touched_slots.empty()) return dropped;
   if (!dropped.empty()) {
-    // Compact, keeping the order of the survivors (and so every slot's summation order).
-    std::size_t w = 0;
-    for (std::size_t k = 0; k < m; ++k) {
-      if (gone[k]) continue;
-      pairs_.pairs[w] = pairs_.pairs[k];
-      pair_w_[w] = pair_w_[k];
-      pair_dw_[w] = pair_dw_[k];
-      pair_hourglass_[w] = pair_hourglass_[k];
-      visibility_[w] = visibility_[k];
-      ++w;
+    // A dropped pair keeps its id and its entry (visibility 1 marks it gone) until the next
+    // renumbering compacts the pair arrays; only the per-slot lists lose it now, which keeps
+    // every slot's summation order and saves moving every pair's data each step.
+    for (const DroppedPair& d : dropped) {
+      visibility_[d.id] = 1;
+      pair_w_[d.id] = pair_dw_[d.id] = pair_hourglass_[d.id] = 0;
     }
-    pairs_.pairs.resize(w);
-    pair_w_.resize(w);
-    pair_dw_.resize(w);
-    pair_hourglass_.resize(w);
-    visibility_.resize(w);
-    pairs_.rebuild_lists(particle_.size());
+    remove_from_lists(dropping);
     broken_pairs_ += static_cast<long>(dropped.size());
+    dead_pairs_ += static_cast<long>(dropped.size());
   }
   std::sort(touched_slots.begin(), touched_slots.end());
   touched_slots.erase(std::unique(touched_slots.begin(), touched_slots.end()), touched_slots.end());
-  for (Index s : touched_slots) compute_correction(s);
-  for (Index s : touched_slots) refresh_slot(s);
+  // Each slot writes only its own correction and state, so the order does not matter.
+  const Index touched = static_cast<Index>(touched_slots.size());
+#pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
+  for (Index k = 0; k < touched; ++k) compute_correction(touched_slots[k]);
+#pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
+  for (Index k = 0; k < touched; ++k) refresh_slot(touched_slots[k]);
   return dropped;
+}
+
+// The per-slot lists without the dropped pairs (ascending ids), in one sequential pass.
+void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
+  const std::size_t slots = pairs_.slots();
+  std::uint32_t w = 0, begin = 0;
+  for (std::size_t s = 0; s < slots; ++s) {
+    const std::uint32_t end = pairs_.offset[s + 1];
+    for (std::uint32_t k = begin; k < end; ++k) {
+      const Index id = pairs_.pair_ids[k];
+      if (visibility_[id] >= 1 && std::binary_search(dropped.begin(), dropped.end(), id)) continue;
+      pairs_.pair_ids[w] = id;
+      pairs_.other_slot[w] = pairs_.other_slot[k];
+      ++w;
+    }
+    begin = end;
+    pairs_.offset[s + 1] = w;
+  }
+  pairs_.pair_ids.resize(w);
+  pairs_.other_slot.resize(w);
 }
 
 void ElasticSolid::accumulate_forces(System& system) {
@@ -370,6 +413,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(damping_power_);
   permute(strain_rate_);
   permute(reference_pair_count_);
+  permute(overstretched_);
   particle_.resize(kept.size());
   for (std::size_t k = 0; k < kept.size(); ++k) particle_[k] = kept[k].first;
   slot_of_.assign(new_size, -1);
@@ -381,7 +425,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   pairs.reserve(pairs_.pairs.size());
   for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
     const Index a = new_slot[pairs_.pairs[k].a], b = new_slot[pairs_.pairs[k].b];
-    if (a < 0 || b < 0) continue;
+    if (a < 0 || b < 0 || visibility_[k] >= 1) continue;  // an end drained, or torn
     pairs.push_back({a, b});
     w.push_back(pair_w_[k]);
     dw.push_back(pair_dw_[k]);
@@ -394,6 +438,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   pair_hourglass_.swap(hg);
   visibility_.swap(vis);
   pairs_.rebuild_lists(particle_.size());
+  dead_pairs_ = 0;
   if (removed) compute_corrections();
 }
 
@@ -405,15 +450,16 @@ Real ElasticSolid::principal_stress(Index slot, Vec3* direction) const {
 
 namespace {
 // Union-find over the pair graph: each slot's root (the smallest slot of its component).
-std::vector<Index> component_roots(const ReferencePairs& pairs, std::size_t n) {
+std::vector<Index> component_roots(const ReferencePairs& pairs, const std::vector<Real>& visibility, std::size_t n) {
   std::vector<Index> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](Index x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  for (const auto& pr : pairs.pairs) {
-    const Index a = find(pr.a), b = find(pr.b);
+  for (std::size_t k = 0; k < pairs.pairs.size(); ++k) {
+    if (visibility[k] >= 1) continue;  // torn
+    const Index a = find(pairs.pairs[k].a), b = find(pairs.pairs[k].b);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
   for (std::size_t s = 0; s < n; ++s) parent[s] = find(static_cast<Index>(s));
@@ -423,7 +469,7 @@ std::vector<Index> component_roots(const ReferencePairs& pairs, std::size_t n) {
 
 long ElasticSolid::pieces() const {
   const std::size_t n = particle_.size();
-  const std::vector<Index> root = component_roots(pairs_, n);
+  const std::vector<Index> root = component_roots(pairs_, visibility_, n);
   std::vector<int> size(n, 0);
   for (std::size_t s = 0; s < n; ++s) ++size[root[s]];
   long count = 0;
@@ -434,7 +480,7 @@ long ElasticSolid::pieces() const {
 
 std::vector<Index> ElasticSolid::piece_labels() const {
   const std::size_t n = particle_.size();
-  const std::vector<Index> root = component_roots(pairs_, n);
+  const std::vector<Index> root = component_roots(pairs_, visibility_, n);
   std::vector<Index> size(n, 0);
   for (std::size_t s = 0; s < n; ++s) ++size[root[s]];
   std::vector<Index> roots;
@@ -452,7 +498,7 @@ void ElasticSolid::add_statistics(const System& system, StatisticsMap& out) cons
   out["elastic_energy"] = present_elastic_energy(system);
   out["dissipated"] += dissipated_;
   out["pieces"] = static_cast<double>(pieces());
-  out["elastic_pairs"] = static_cast<double>(pairs_.pairs.size());
+  out["elastic_pairs"] = static_cast<double>(live_pairs());
   out["broken_pairs"] = static_cast<double>(broken_pairs_);
   out["svd_fallbacks"] = static_cast<double>(svd_fallbacks_);
 }

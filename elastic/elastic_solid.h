@@ -7,6 +7,7 @@
 // reference distance |X_ji|, L_i the kernel-gradient correction (identity when off).
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <vector>
 
@@ -64,7 +65,9 @@ class ElasticSolid : public Extension {
   // Visibility A of pair k in [0, 1] (paper eq. 1): 0 sees fully, and the kernel reads the
   // lengthened reference distance |X_ji| + A h.
   Real visibility(Index pair) const { return visibility_[pair]; }
-  Real pair_support(Index pair) const;                 // h of the pair's kernel, metres
+  Real pair_support(Index pair) const {  // h of the pair's kernel, metres
+    return std::min(support_[pairs_.pairs[pair].a], support_[pairs_.pairs[pair].b]);
+  }
   Real pair_kernel(Index pair) const { return pair_w_[pair]; }  // W(|X_ji| + A h)
   Real support(Index slot) const { return support_[slot]; }
   Real mass(Index slot) const { return mass_[slot]; }
@@ -72,13 +75,22 @@ class ElasticSolid : public Extension {
   int pair_count(Index slot) const { return static_cast<int>(pairs_.offset[slot + 1] - pairs_.offset[slot]); }
   int reference_pair_count(Index slot) const { return reference_pair_count_[slot]; }
   long broken_pairs() const { return broken_pairs_; }  // pairs dropped so far
+  // Pairs still joining their ends. A dropped pair keeps its id (visibility 1, in no slot's
+  // list) until the next renumbering of the particles compacts the pair arrays.
+  long live_pairs() const { return static_cast<long>(pairs_.pairs.size()) - dead_pairs_; }
+  bool pair_alive(Index pair) const { return visibility_[pair] < 1; }
+  // Pairs stretched past `length` kernel supports (the smaller of their two ends') are
+  // reported by overstretched_pairs(), found during update_state's pair sweep (0: off).
+  void set_break_length(Real length) { break_length_ = length; }
+  // The live pairs, ascending, longer than the break length at this step's positions.
+  std::vector<Index> overstretched_pairs() const;
   // Raises the visibility of pairs by the given amounts (in the order given, capped at 1),
   // then drops every pair that reached 1 and every pair listed in `drop`. The kernel data of
   // the pairs involved, the corrections of their ends and those ends' stress (what this
-  // step's forces read) are recomputed. Pair ids are renumbered (order kept) when any pair
-  // goes. Returns the pairs dropped (their ids before renumbering, ascending).
+  // step's forces read) are recomputed. Pair ids stay as they are until the next
+  // renumbering of the particles. Returns the pairs dropped (ascending ids).
   struct DroppedPair {
-    Index id, a, b;  // pair id before renumbering; its slots
+    Index id, a, b;  // pair id; its slots
   };
   std::vector<DroppedPair> change_visibility(const std::vector<std::pair<Index, Real>>& increments,
                                        const std::vector<Index>& drop);
@@ -88,6 +100,7 @@ class ElasticSolid : public Extension {
     Mat3 rotation, grad_u, grad_v, strain, stress;
     Real energy = 0, damping_power = 0, strain_rate = 0;
     bool used_svd = false;
+    bool overstretched = false;  // a pair longer than the break length
   };
   // Rotation, gradients, strain and stress of slot s at positions x and velocities v.
   SlotState evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, const Mat3& warm_start) const;
@@ -95,6 +108,7 @@ class ElasticSolid : public Extension {
   void compute_pair_kernel_data(std::size_t k);
   void compute_corrections();
   void compute_correction(Index s);
+  void remove_from_lists(const std::vector<Index>& dropped);  // ascending pair ids
   // Stress and what the force sweep reads of slot s, from this step's positions.
   void refresh_slot(Index s);
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
@@ -129,6 +143,9 @@ class ElasticSolid : public Extension {
   std::vector<Real> strain_rate_;
   std::vector<std::uint16_t> reference_pair_count_;  // pairs each slot had at the start
   long broken_pairs_ = 0;
+  long dead_pairs_ = 0;                // dropped pairs still in the pair arrays
+  Real break_length_ = 0;              // in kernel supports; 0: not checked
+  std::vector<std::uint8_t> overstretched_;  // per slot, from the last update_state
   Real dissipated_ = 0;
   long svd_fallbacks_ = 0;
   bool any_hourglass_ = false;

@@ -36,6 +36,7 @@ Tearing::Tearing(ElasticSolid& elastic, const System& system, std::vector<std::o
     if (i < threshold_of.size() && std::isfinite(threshold_of[i])) threshold_[i] = threshold_of[i];
     if (std::isfinite(threshold_[i])) any_threshold_ = true;
   }
+  elastic.set_break_length(kBreakLength);
   for (std::size_t s = 0; s < elastic.slots(); ++s) max_support_ = std::max(max_support_, elastic.support(static_cast<Index>(s)));
 }
 
@@ -151,63 +152,57 @@ void Tearing::grow(const System& system, GrowingDisk& d, std::vector<std::pair<I
     disk.centre = e.current_position(e.slot_of(d.source_particle)) + d.offset;
     d.disk.centre = disk.centre;
   }
-  // A crossing pair has both ends within the disk's radius plus the longest pair (2.5 h) of
-  // the crossing point; the hash holds positions from its last rebuild, which may lag by up
-  // to the skin (less than a cell).
-  const Real reach = (disk.radius + kBreakLength * max_support_) / scale + system.hash().cell_size();
+  // A crossing pair has an end within half its length of the crossing point, so within the
+  // disk's extent plus half the longest pair (2.5 h) of the disk: along world axis c the disk
+  // reaches k sqrt(1 - a_c^2) from its centre. The hash holds positions from its last
+  // rebuild, which lag by less than the skin of the neighbour lists.
+  const Real margin = 0.5 * kBreakLength * max_support_ / scale + system.skin_lists().skin();
+  Vec3 reach;
+  for (int c = 0; c < 3; ++c)
+    reach[c] = disk.radius / scale * std::sqrt(std::max<Real>(0, 1 - disk.axis[c] * disk.axis[c])) + margin;
   const Vec3 c = disk.centre / scale;
   query_.clear();
-  system.hash().query_aabb(c - Vec3::Constant(reach), c + Vec3::Constant(reach), query_);
-  std::vector<Index> slots;
-  slots.reserve(query_.size());
-  for (Index i : query_)
-    if (i < static_cast<Index>(p.size()) && e.slot_of(i) >= 0) slots.push_back(e.slot_of(i));
-  std::sort(slots.begin(), slots.end());
-  slots.erase(std::unique(slots.begin(), slots.end()), slots.end());
+  system.hash().query_aabb(c - reach, c + reach, query_);
+  // The pairs of those particles (from either end), once each, in the hash's order. Within a
+  // disk the order does not matter (each pair gets one increment from it); across disks the
+  // increments add in disk order.
+  std::vector<Index>& candidates = pair_scratch_;
+  candidates.clear();
   const ReferencePairs& pairs = e.pairs();
-  for (Index s : slots)
+  if (pair_stamp_.size() != pairs.pairs.size()) pair_stamp_.assign(pairs.pairs.size(), 0), stamp_ = 0;
+  if (++stamp_ == 0) std::fill(pair_stamp_.begin(), pair_stamp_.end(), 0), stamp_ = 1;
+  for (Index i : query_) {
+    if (i >= static_cast<Index>(p.size())) continue;
+    const Index s = e.slot_of(i);
+    if (s < 0) continue;
     for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
-      const Index pk = pairs.pair_ids[k], t = pairs.other_slot[k];
-      if (pairs.pairs[pk].a != s) continue;  // each pair once, from its first end
-      const Real alpha = disk_opacity(disk, e.current_position(s), e.current_position(t));
-      if (!(alpha > 0)) continue;
-      const auto key = pair_key(p.id[e.particle(s)], p.id[e.particle(t)]);
-      auto it = std::lower_bound(d.given.begin(), d.given.end(), key,
-                                 [](const auto& entry, const auto& k2) { return entry.first < k2; });
-      if (it == d.given.end() || it->first != key) {
-        it = d.given.insert(it, {key, 0});
-        ++d.pairs_touched;
-      }
-      // The particles a growing disk reaches belong to its crack: none seeds another while it
-      // is still opening.
-      const long opening = system.step_count() + (d.growth_steps - d.grown);
-      for (Index end : {e.particle(s), e.particle(t)}) opening_until_[end] = std::max(opening_until_[end], opening);
-      // Each growth step adds only the increase over what this disk already gave the pair.
-      const Real increase = alpha - it->second;
-      if (!(increase > 0)) continue;
-      it->second = alpha;
-      increments.emplace_back(pk, increase);
+      const Index pk = pairs.pair_ids[k];
+      if (pair_stamp_[pk] == stamp_) continue;
+      pair_stamp_[pk] = stamp_;
+      candidates.push_back(pk);
     }
-}
-
-std::vector<Index> Tearing::stretched_pairs() const {
-  const ElasticSolid& e = *elastic_;
-  const auto& pairs = e.pairs().pairs;
-  const Index m = static_cast<Index>(pairs.size());
-  std::vector<std::uint8_t> stretched(m, 0);
-  long count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : count)
-  for (Index k = 0; k < m; ++k) {
-    const Real limit = kBreakLength * e.pair_support(k);
-    if ((e.current_position(pairs[k].b) - e.current_position(pairs[k].a)).squaredNorm() > limit * limit)
-      stretched[k] = 1, ++count;
   }
-  std::vector<Index> out;
-  if (count == 0) return out;
-  out.reserve(count);
-  for (Index k = 0; k < m; ++k)
-    if (stretched[k]) out.push_back(k);
-  return out;
+  for (Index pk : candidates) {
+    const Index s = pairs.pairs[pk].a, t = pairs.pairs[pk].b;
+    const Real alpha = disk_opacity(disk, e.current_position(s), e.current_position(t));
+    if (!(alpha > 0)) continue;
+    const auto key = pair_key(p.id[e.particle(s)], p.id[e.particle(t)]);
+    auto it = std::lower_bound(d.given.begin(), d.given.end(), key,
+                               [](const auto& entry, const auto& k2) { return entry.first < k2; });
+    if (it == d.given.end() || it->first != key) {
+      it = d.given.insert(it, {key, 0});
+      ++d.pairs_touched;
+    }
+    // The particles a growing disk reaches belong to its crack: none seeds another while it
+    // is still opening.
+    const long opening = system.step_count() + (d.growth_steps - d.grown);
+    for (Index end : {e.particle(s), e.particle(t)}) opening_until_[end] = std::max(opening_until_[end], opening);
+    // Each growth step adds only the increase over what this disk already gave the pair.
+    const Real increase = alpha - it->second;
+    if (!(increase > 0)) continue;
+    it->second = alpha;
+    increments.emplace_back(pk, increase);
+  }
 }
 
 void Tearing::update_topology(System& system) {
@@ -225,7 +220,7 @@ void Tearing::update_topology(System& system) {
     grow(system, growing_[k], increments);
   }
   first[growing_.size()] = increments.size();
-  const auto dropped_pairs = elastic_->change_visibility(increments, stretched_pairs());
+  const auto dropped_pairs = elastic_->change_visibility(increments, elastic_->overstretched_pairs());
   std::vector<Index> dropped;
   dropped.reserve(dropped_pairs.size());
   const ParticleSet& p = system.particles();

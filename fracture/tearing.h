@@ -87,7 +87,6 @@ class Tearing : public Extension {
   void seed_cracks(const System& system);
   // This growth step's opacity increments of disk d, appended to `increments` (pair ids).
   void grow(const System& system, GrowingDisk& d, std::vector<std::pair<Index, Real>>& increments);
-  std::vector<Index> stretched_pairs() const;
 
   ElasticSolid* elastic_;
   std::vector<std::optional<TearingParams>> params_;  // per material
@@ -102,7 +101,9 @@ class Tearing : public Extension {
   bool any_threshold_ = false;
   Real max_support_ = 0;  // the largest kernel support of the elastic particles, metres
   // Scratch, kept to avoid allocating every step.
-  std::vector<Index> query_;
+  std::vector<Index> query_, pair_scratch_;
+  std::vector<std::uint32_t> pair_stamp_;  // per pair: the last disk growth that listed it
+  std::uint32_t stamp_ = 0;
   std::vector<std::uint8_t> candidate_;
 };
 

@@ -18,6 +18,7 @@ Crossing crossing_pairs(System& system, Real x0) {
   const ParticleSet& p = system.particles();
   Crossing c;
   for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+    if (!e.pair_alive(static_cast<Index>(k))) continue;
     const Real xa = p.position[e.particle(e.pairs().pairs[k].a)].x();
     const Real xb = p.position[e.particle(e.pairs().pairs[k].b)].x();
     if ((xa < x0) == (xb < x0)) continue;

@@ -24,6 +24,7 @@ std::map<PairKey, Real> visibility_by_ids(System& system) {
   const ParticleSet& p = system.particles();
   std::map<PairKey, Real> out;
   for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+    if (!e.pair_alive(static_cast<Index>(k))) continue;
     const ParticleId a = p.id[e.particle(e.pairs().pairs[k].a)], b = p.id[e.particle(e.pairs().pairs[k].b)];
     out[{std::min(a, b), std::max(a, b)}] = e.visibility(static_cast<Index>(k));
   }
@@ -54,16 +55,17 @@ TEST(Visibility, APairIsDroppedExactlyAtOne) {
   auto system = make_system(block_scene(3, 3, 3));
   ElasticSolid& e = elastic_of(*system);
   e.update_state(*system);
-  const std::size_t pairs = e.pairs().pairs.size();
+  const long pairs = e.live_pairs();
   const Index a = e.pairs().pairs[0].a, b = e.pairs().pairs[0].b;
   const int count_a = e.pair_count(a);
   auto dropped = e.change_visibility({{0, 0.75}}, {});
   EXPECT_TRUE(dropped.empty());
-  EXPECT_EQ(e.pairs().pairs.size(), pairs);
+  EXPECT_EQ(e.live_pairs(), pairs);
   dropped = e.change_visibility({{0, 0.25}}, {});  // 0.75 + 0.25 = 1 exactly
   ASSERT_EQ(dropped.size(), 1u);
   EXPECT_EQ(dropped[0].id, 0);
-  EXPECT_EQ(e.pairs().pairs.size(), pairs - 1);
+  EXPECT_EQ(e.live_pairs(), pairs - 1);
+  EXPECT_FALSE(e.pair_alive(0));
   EXPECT_EQ(e.pair_count(a), count_a - 1);
   EXPECT_EQ(e.broken_pairs(), 1);
   // Gone from both neighbourhoods.
@@ -72,7 +74,7 @@ TEST(Visibility, APairIsDroppedExactlyAtOne) {
       EXPECT_NE(e.pairs().other_slot[k], s == a ? b : a);
   // Increments past 1 are capped: the visibility of a kept pair stays in [0, 1].
   e.change_visibility({{1, 0.6}, {1, 0.6}}, {});
-  EXPECT_EQ(e.pairs().pairs.size(), pairs - 2);
+  EXPECT_EQ(e.live_pairs(), pairs - 2);
 }
 
 TEST(Visibility, APairIsDroppedBeyondTwoAndAHalfSupports) {
@@ -85,7 +87,7 @@ TEST(Visibility, APairIsDroppedBeyondTwoAndAHalfSupports) {
     const Index moved = e.particle(e.pairs().pairs[0].b), other = e.particle(e.pairs().pairs[0].a);
     p.position[moved] = p.position[other] + Vec3(stretch * h, 0, 0);
     system->step();
-    EXPECT_EQ(e.pairs().pairs.size(), stretch < 2.5 ? 1u : 0u) << "at " << stretch << " h";
+    EXPECT_EQ(e.live_pairs(), stretch < 2.5 ? 1 : 0) << "at " << stretch << " h";
     EXPECT_EQ(e.broken_pairs(), stretch < 2.5 ? 0 : 1);
   }
 }

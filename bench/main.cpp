@@ -1,0 +1,14 @@
+// sph_bench: Google Benchmark front end over the cases in this folder (docs/performance.md).
+#include <benchmark/benchmark.h>
+
+#include "cases.h"
+
+int main(int argc, char** argv) {
+  sph_bench::register_dam_break_cases();
+  sph_bench::register_tearing_cases();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

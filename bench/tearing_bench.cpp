@@ -1,0 +1,81 @@
+// The Figure 1 analogue (scenes/tearing/stylised_tear.json, 24,000 particles) with tearing on
+// and with tearing off, at 1 and 2 threads: ms per step over its first 300 steps (the tear
+// runs from about step 110 to 250), median and mean, and the phase breakdown
+// (docs/performance.md). "off" is the same scene with the tearing block, the threshold maps
+// and the notch removed, so the tearing pass is not built at all.
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cases.h"
+#include "common/scene_parse.h"
+#include "runner/build.h"
+
+namespace sph_bench {
+namespace {
+
+constexpr long kSteps = 300;
+
+void BM_Tear(benchmark::State& state, bool tearing, int threads) {
+  omp_set_num_threads(threads);
+  const std::string path = std::string(SPH_SOURCE_DIR) + "/scenes/tearing/stylised_tear.json";
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(in);
+  if (!tearing) {
+    j["materials"]["jelly"].erase("tearing");
+    j.erase("regions");
+    j.erase("cut_paths");
+  }
+  const sph::Scene scene = sph::parse_scene(j, path, sph::default_material_registry());
+  std::unique_ptr<sph::System> system = sph::build_system(scene);
+  std::vector<double> total, state_s, topology, forces, hash;
+  for (auto _ : state) {
+    const sph::PhaseTimes before = system->phase_times();
+    system->step();
+    const sph::PhaseTimes& after = system->phase_times();
+    total.push_back(after.total() - before.total());
+    state_s.push_back(after.state - before.state);
+    topology.push_back(after.topology - before.topology);
+    forces.push_back(after.forces - before.forces);
+    hash.push_back(after.hash - before.hash);
+  }
+  auto median_ms = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2] * 1e3;
+  };
+  auto mean_ms = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return v.empty() ? 0.0 : sum / static_cast<double>(v.size()) * 1e3;
+  };
+  state.counters["particles"] = static_cast<double>(system->particles().size());
+  state.counters["threads"] = threads;
+  state.counters["ms_per_step"] = median_ms(total);
+  state.counters["ms_per_step_mean"] = mean_ms(total);
+  state.counters["elastic_ms_mean"] = mean_ms(state_s);
+  state.counters["tearing_ms_mean"] = mean_ms(topology);
+  state.counters["forces_ms_mean"] = mean_ms(forces);
+  state.counters["hash_ms_mean"] = mean_ms(hash);
+}
+
+}  // namespace
+
+void register_tearing_cases() {
+  for (bool tearing : {false, true})
+    for (int threads : {1, 2})
+      benchmark::RegisterBenchmark(
+          (std::string("stylised_tear/24000/tearing:") + (tearing ? "on" : "off") + "/threads:" +
+           std::to_string(threads))
+              .c_str(),
+          [tearing, threads](benchmark::State& state) { BM_Tear(state, tearing, threads); })
+          ->Iterations(kSteps)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+}
+
+}  // namespace sph_bench
