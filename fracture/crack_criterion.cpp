@@ -9,7 +9,11 @@
 namespace sph {
 
 Real largest_principal_stress(const Mat3& stress, Vec3* direction) {
-  Eigen::SelfAdjointEigenSolver<Mat3> eig(stress);
+  // The closed form for 3 x 3 (Eigen's computeDirect: the trigonometric solution of the
+  // characteristic cubic), several times faster than the iterative solver; the criterion
+  // calls it for every particle near its threshold.
+  Eigen::SelfAdjointEigenSolver<Mat3> eig;
+  eig.computeDirect(stress, direction ? Eigen::ComputeEigenvectors : Eigen::EigenvaluesOnly);
   if (direction) *direction = eig.eigenvectors().col(2);  // eigenvalues ascend
   return eig.eigenvalues()[2];
 }

@@ -1,11 +1,12 @@
 #include "fracture/tearing.h"
 
+#include <omp.h>
+
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
-
-#include <Eigen/Eigenvalues>
 
 #include "fluids/system.h"
 #include "fracture/crack_criterion.h"
@@ -80,30 +81,35 @@ void Tearing::seed_cracks(const System& system) {
     if (principal_stress_bound(e.stress(s)) > threshold_[i]) candidate_[s] = 1, ++count;
   }
   if (count == 0) return;
-  std::vector<Real> principal(n, std::numeric_limits<Real>::quiet_NaN());
-  auto principal_of = [&](Index s) {
-    if (std::isnan(principal[s])) principal[s] = largest_principal_stress(e.stress(s));
-    return principal[s];
-  };
+  // The exact principal stress of every candidate (the others' is below their threshold, so
+  // they cannot win the comparison below), then each candidate's verdict; both passes write
+  // per slot only, and every seed is decided before any disk exists, so a crack seeded this
+  // step does not take its particle out of its neighbours' comparison.
+  principal_.resize(n);
+#pragma omp parallel for schedule(dynamic, 512)
+  for (Index s = 0; s < n; ++s)
+    if (candidate_[s]) principal_[s] = largest_principal_stress(e.stress(s));
   const ReferencePairs& pairs = e.pairs();
-  // Decide every seed before any disk exists, so a crack seeded this step does not take its
-  // particle out of its neighbours' comparison.
-  std::vector<Index> seeds;
+  seeds_.assign(n, 0);
+#pragma omp parallel for schedule(dynamic, 512)
   for (Index s = 0; s < n; ++s) {
     if (!candidate_[s]) continue;
     const Index i = e.particle(s);
-    const Real v = principal_of(s);
-    if (!(v > threshold_[i])) continue;
-    const Real ratio = v / threshold_[i];
-    bool local_max = true;
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1] && local_max; ++k) {
+    const Real ratio = principal_[s] / threshold_[i];
+    bool seeds = ratio > 1;
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1] && seeds; ++k) {
       const Index t = pairs.other_slot[k], j = e.particle(t);
       if (!candidate_[t]) continue;
-      const Real other = principal_of(t) / threshold_[j];
-      if (other > ratio || (other == ratio && p.id[j] < p.id[i])) local_max = false;
+      const Real other = principal_[t] / threshold_[j];
+      if (other > ratio || (other == ratio && p.id[j] < p.id[i])) seeds = false;
     }
-    if (local_max) seeds.push_back(s);
+    seeds_[s] = seeds;
   }
+  std::vector<Index> seeds;
+  for (Index s = 0; s < n; ++s)
+    if (seeds_[s]) seeds.push_back(s);
+  // The Left/Right weighting reads every partner's principal stress.
+  auto principal_of = [&](Index t) { return candidate_[t] ? principal_[t] : largest_principal_stress(e.stress(t)); };
   std::vector<StressSample> samples;
   for (Index s : seeds) {
     const Index i = e.particle(s);
@@ -141,7 +147,10 @@ void Tearing::seed_cracks(const System& system) {
   }
 }
 
-void Tearing::grow(const System& system, GrowingDisk& d, std::vector<std::pair<Index, Real>>& increments) {
+void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowScratch& scratch) const {
+  std::vector<std::pair<Index, Real>>& increments = out.increments;
+  increments.clear();
+  out.opening.clear();
   const ElasticSolid& e = *elastic_;
   const ParticleSet& p = system.particles();
   const Real scale = system.sim_scale();
@@ -161,24 +170,26 @@ void Tearing::grow(const System& system, GrowingDisk& d, std::vector<std::pair<I
   for (int c = 0; c < 3; ++c)
     reach[c] = disk.radius / scale * std::sqrt(std::max<Real>(0, 1 - disk.axis[c] * disk.axis[c])) + margin;
   const Vec3 c = disk.centre / scale;
-  query_.clear();
-  system.hash().query_aabb(c - reach, c + reach, query_);
+  std::vector<Index>& query = scratch.query;
+  query.clear();
+  system.hash().query_aabb(c - reach, c + reach, query);
   // The pairs of those particles (from either end), once each, in the hash's order. Within a
   // disk the order does not matter (each pair gets one increment from it); across disks the
   // increments add in disk order.
-  std::vector<Index>& candidates = pair_scratch_;
+  std::vector<Index>& candidates = scratch.candidates;
   candidates.clear();
   const ReferencePairs& pairs = e.pairs();
-  if (pair_stamp_.size() != pairs.pairs.size()) pair_stamp_.assign(pairs.pairs.size(), 0), stamp_ = 0;
-  if (++stamp_ == 0) std::fill(pair_stamp_.begin(), pair_stamp_.end(), 0), stamp_ = 1;
-  for (Index i : query_) {
+  std::vector<std::uint32_t>& stamp = scratch.pair_stamp;
+  if (stamp.size() != pairs.pairs.size()) stamp.assign(pairs.pairs.size(), 0), scratch.stamp = 0;
+  if (++scratch.stamp == 0) std::fill(stamp.begin(), stamp.end(), 0), scratch.stamp = 1;
+  for (Index i : query) {
     if (i >= static_cast<Index>(p.size())) continue;
     const Index s = e.slot_of(i);
     if (s < 0) continue;
     for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
       const Index pk = pairs.pair_ids[k];
-      if (pair_stamp_[pk] == stamp_) continue;
-      pair_stamp_[pk] = stamp_;
+      if (stamp[pk] == scratch.stamp) continue;
+      stamp[pk] = scratch.stamp;
       candidates.push_back(pk);
     }
   }
@@ -195,8 +206,8 @@ void Tearing::grow(const System& system, GrowingDisk& d, std::vector<std::pair<I
     }
     // The particles a growing disk reaches belong to its crack: none seeds another while it
     // is still opening.
-    const long opening = system.step_count() + (d.growth_steps - d.grown);
-    for (Index end : {e.particle(s), e.particle(t)}) opening_until_[end] = std::max(opening_until_[end], opening);
+    out.opening.push_back(e.particle(s));
+    out.opening.push_back(e.particle(t));
     // Each growth step adds only the increase over what this disk already gave the pair.
     const Real increase = alpha - it->second;
     if (!(increase > 0)) continue;
@@ -212,14 +223,24 @@ void Tearing::update_topology(System& system) {
   for (auto& d : pending_) growing_.push_back(std::move(d));
   pending_.clear();
 
-  // The opacities of all of this step's disks add up, in disk order, before A changes.
+  // Each disk finds its increments on its own (in parallel); then they add up in disk order
+  // before A changes, and the particles each disk reached are marked as opening.
+  const Index disks = static_cast<Index>(growing_.size());
+  const long step = system.step_count();
   std::vector<std::pair<Index, Real>> increments;
-  std::vector<std::size_t> first(growing_.size() + 1, 0);
-  for (std::size_t k = 0; k < growing_.size(); ++k) {
+  std::vector<std::size_t> first(disks + 1, 0);
+  if (grow_results_.size() < static_cast<std::size_t>(disks)) grow_results_.resize(disks);
+  if (grow_scratch_.size() < static_cast<std::size_t>(omp_get_max_threads())) grow_scratch_.resize(omp_get_max_threads());
+#pragma omp parallel for schedule(dynamic, 1) if (disks > 1)
+  for (Index k = 0; k < disks; ++k) grow(system, growing_[k], grow_results_[k], grow_scratch_[omp_get_thread_num()]);
+  for (Index k = 0; k < disks; ++k) {
     first[k] = increments.size();
-    grow(system, growing_[k], increments);
+    const GrowResult& g = grow_results_[k];
+    increments.insert(increments.end(), g.increments.begin(), g.increments.end());
+    const long opening = step + (growing_[k].growth_steps - growing_[k].grown);
+    for (Index i : g.opening) opening_until_[i] = std::max(opening_until_[i], opening);
   }
-  first[growing_.size()] = increments.size();
+  first[disks] = increments.size();
   const auto dropped_pairs = elastic_->change_visibility(increments, elastic_->overstretched_pairs());
   std::vector<Index> dropped;
   dropped.reserve(dropped_pairs.size());
@@ -300,7 +321,6 @@ void Tearing::add_statistics(const System& system, StatisticsMap& out) const {
   const std::vector<Index> label = elastic_->piece_labels();
   out["largest_piece"] = static_cast<double>(std::count(label.begin(), label.end(), 0));
   out["second_piece"] = static_cast<double>(std::count(label.begin(), label.end(), 1));
-  out["disks_growing"] = static_cast<double>(growing_.size() + pending_.size());
 }
 
 void Tearing::add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const {

@@ -85,8 +85,18 @@ class Tearing : public Extension {
     long pairs_touched = 0, pairs_broken = 0;
   };
   void seed_cracks(const System& system);
-  // This growth step's opacity increments of disk d, appended to `increments` (pair ids).
-  void grow(const System& system, GrowingDisk& d, std::vector<std::pair<Index, Real>>& increments);
+  // What one disk's growth step finds (one per disk, so disks grow in parallel).
+  struct GrowResult {
+    std::vector<std::pair<Index, Real>> increments;  // (pair id, opacity increase)
+    std::vector<Index> opening;                      // particles it reached
+  };
+  // Search buffers, one set per thread.
+  struct GrowScratch {
+    std::vector<Index> query, candidates;
+    std::vector<std::uint32_t> pair_stamp;           // per pair: the last growth that listed it
+    std::uint32_t stamp = 0;
+  };
+  void grow(const System& system, GrowingDisk& d, GrowResult& out, GrowScratch& scratch) const;
 
   ElasticSolid* elastic_;
   std::vector<std::optional<TearingParams>> params_;  // per material
@@ -101,10 +111,11 @@ class Tearing : public Extension {
   bool any_threshold_ = false;
   Real max_support_ = 0;  // the largest kernel support of the elastic particles, metres
   // Scratch, kept to avoid allocating every step.
-  std::vector<Index> query_, pair_scratch_;
-  std::vector<std::uint32_t> pair_stamp_;  // per pair: the last disk growth that listed it
-  std::uint32_t stamp_ = 0;
-  std::vector<std::uint8_t> candidate_;
+  std::vector<GrowResult> grow_results_;
+  std::vector<GrowScratch> grow_scratch_;
+  std::vector<std::uint8_t> candidate_;  // per slot: its stress bound reaches tau
+  std::vector<std::uint8_t> seeds_;      // per slot: it seeds a crack this step
+  std::vector<Real> principal_;           // per slot: largest principal stress of candidates
 };
 
 }  // namespace sph
