@@ -227,6 +227,7 @@ void ElasticSolid::update_state(System& system) {
     damping_power_[s] = st.damping_power;
     strain_rate_[s] = st.strain_rate;
     if (break_length_ > 0) overstretched_[s] = st.overstretched;
+    if (!deformation_.empty()) deformation_[s] = R * (Mat3::Identity() + st.grad_u);
   }
   svd_fallbacks_ += fallbacks;
   Real power = 0;  // serial, in slot order: the same bits at any thread count
@@ -261,6 +262,7 @@ void ElasticSolid::refresh_slot(Index s) {
   hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
   damping_power_[s] = st.damping_power;
   strain_rate_[s] = st.strain_rate;
+  if (!deformation_.empty()) deformation_[s] = R * (Mat3::Identity() + st.grad_u);
 }
 
 std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
@@ -414,6 +416,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(strain_rate_);
   permute(reference_pair_count_);
   permute(overstretched_);
+  if (!deformation_.empty()) permute(deformation_);
   particle_.resize(kept.size());
   for (std::size_t k = 0; k < kept.size(); ++k) particle_[k] = kept[k].first;
   slot_of_.assign(new_size, -1);

@@ -84,6 +84,9 @@ class ElasticSolid : public Extension {
   void set_break_length(Real length) { break_length_ = length; }
   // The live pairs, ascending, longer than the break length at this step's positions.
   std::vector<Index> overstretched_pairs() const;
+  // Keep F = R (I + grad u) per slot from update_state on (fibres that follow material lines).
+  void keep_deformation_gradient() { deformation_.assign(particle_.size(), Mat3::Identity()); }
+  const Mat3& deformation_gradient(Index slot) const { return deformation_[slot]; }
   // Raises the visibility of pairs by the given amounts (in the order given, capped at 1),
   // then drops every pair that reached 1 and every pair listed in `drop`. The kernel data of
   // the pairs involved, the corrections of their ends and those ends' stress (what this
@@ -146,6 +149,7 @@ class ElasticSolid : public Extension {
   long dead_pairs_ = 0;                // dropped pairs still in the pair arrays
   Real break_length_ = 0;              // in kernel supports; 0: not checked
   std::vector<std::uint8_t> overstretched_;  // per slot, from the last update_state
+  std::vector<Mat3> deformation_;      // F per slot, when keep_deformation_gradient() was called
   Real dissipated_ = 0;
   long svd_fallbacks_ = 0;
   bool any_hourglass_ = false;

@@ -15,30 +15,69 @@ namespace sph {
 
 namespace {
 constexpr Real kNever = std::numeric_limits<Real>::infinity();
+// Below this many elastic particles a pass runs on one thread: waking the team costs more.
+constexpr Index kParallelSlots = 2048;
 
 std::pair<ParticleId, ParticleId> pair_key(ParticleId a, ParticleId b) { return {std::min(a, b), std::max(a, b)}; }
 }  // namespace
 
 Tearing::Tearing(ElasticSolid& elastic, const System& system, std::vector<std::optional<TearingParams>> params,
-                 std::vector<Real> rigidity_of, std::vector<Real> threshold_of, CutSchedule schedule)
-    : elastic_(&elastic), params_(std::move(params)), schedule_(std::move(schedule)) {
+                 ParticleMaps maps, CutSchedule schedule, std::vector<std::optional<FibreParams>> fibres)
+    : elastic_(&elastic), params_(std::move(params)), fibres_(std::move(fibres)), schedule_(std::move(schedule)) {
   const ParticleSet& p = system.particles();
-  rigidity_.assign(p.size(), 1);
-  threshold_.assign(p.size(), kNever);
-  opening_until_.assign(p.size(), 0);
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+  rigidity_.assign(n, 1);
+  threshold_.assign(n, kNever);
+  opening_until_.assign(n, 0);
+  auto given = [](const std::vector<Real>& v, std::size_t i) { return i < v.size() && std::isfinite(v[i]); };
+  bool any_fibres = false, any_deformation = false;
+  for (const auto& f : fibres_)
+    if (f) any_fibres = true, any_deformation = any_deformation || f->update == FibreParams::Update::Deformation;
+  if (any_fibres) {
+    fibre_material_.assign(n, -1);
+    theta_.assign(n, Vec3::Zero());
+    phi_.assign(n, Vec3::Zero());
+    penalty_.assign(n, 1);
+    tau_along_.assign(n, kNever);
+    tau_across_.assign(n, kNever);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
     if (elastic.slot_of(static_cast<Index>(i)) < 0) continue;
     const std::size_t m = static_cast<std::size_t>(p.material[i]);
     if (m < params_.size() && params_[m]) {
       rigidity_[i] = params_[m]->rigidity;
       threshold_[i] = params_[m]->threshold;
     }
-    if (i < rigidity_of.size() && std::isfinite(rigidity_of[i])) rigidity_[i] = rigidity_of[i];
-    if (i < threshold_of.size() && std::isfinite(threshold_of[i])) threshold_[i] = threshold_of[i];
+    if (given(maps.rigidity, i)) rigidity_[i] = maps.rigidity[i];
+    if (given(maps.threshold, i)) threshold_[i] = maps.threshold[i];
     if (std::isfinite(threshold_[i])) any_threshold_ = true;
+    if (m >= fibres_.size() || !fibres_[m]) continue;
+    const FibreParams& f = *fibres_[m];
+    fibre_material_[i] = static_cast<std::int32_t>(m);
+    const bool mapped = i < maps.fibre.size() && maps.fibre[i].allFinite() && maps.fibre[i].norm() > 0;
+    theta_[i] = mapped ? Vec3(maps.fibre[i].normalized()) : fibre_direction(f, p.position[i]);
+    phi_[i] = theta_[i];
+    penalty_[i] = given(maps.penalty, i) ? maps.penalty[i] : f.penalty;
+    tau_along_[i] = f.tau_along.value_or(threshold_[i]);
+    tau_across_[i] = f.tau_across.value_or(threshold_[i]);
+    if (std::isfinite(std::min(tau_along_[i], tau_across_[i]))) any_threshold_ = true;
   }
+  if (any_deformation) elastic.keep_deformation_gradient();
   elastic.set_break_length(kBreakLength);
   for (std::size_t s = 0; s < elastic.slots(); ++s) max_support_ = std::max(max_support_, elastic.support(static_cast<Index>(s)));
+}
+
+void Tearing::update_fibres() {
+  const ElasticSolid& e = *elastic_;
+  const Index n = static_cast<Index>(e.slots());
+#pragma omp parallel for schedule(static) if (n > kParallelSlots)
+  for (Index s = 0; s < n; ++s) {
+    const Index i = e.particle(s);
+    const FibreParams* f = fibres_of(i);
+    if (!f) continue;
+    const Mat3& F = f->update == FibreParams::Update::Deformation ? e.deformation_gradient(s) : e.rotation(s);
+    phi_[i] = update_fibre(f->update, e.rotation(s), F, theta_[i], phi_[i]);
+  }
 }
 
 void Tearing::insert(const FractureDisk& disk, int growth_steps, const std::string& source) {
@@ -74,11 +113,13 @@ void Tearing::seed_cracks(const System& system) {
   const long step = system.step_count();
   candidate_.assign(n, 0);
   long count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : count)
+#pragma omp parallel for schedule(static) reduction(+ : count) if (n > kParallelSlots)
   for (Index s = 0; s < n; ++s) {
     const Index i = e.particle(s);
-    if (!std::isfinite(threshold_[i]) || opening_until_[i] > step) continue;
-    if (principal_stress_bound(e.stress(s)) > threshold_[i]) candidate_[s] = 1, ++count;
+    // With fibres, the weaker of the two strengths bounds where a crack can start.
+    const Real weakest = fibres_of(i) ? std::min(tau_along_[i], tau_across_[i]) : threshold_[i];
+    if (!std::isfinite(weakest) || opening_until_[i] > step) continue;
+    if (principal_stress_bound(e.stress(s)) > weakest) candidate_[s] = 1, ++count;
   }
   if (count == 0) return;
   // The exact principal stress of every candidate (the others' is below their threshold, so
@@ -86,21 +127,37 @@ void Tearing::seed_cracks(const System& system) {
   // per slot only, and every seed is decided before any disk exists, so a crack seeded this
   // step does not take its particle out of its neighbours' comparison.
   principal_.resize(n);
-#pragma omp parallel for schedule(dynamic, 512)
-  for (Index s = 0; s < n; ++s)
-    if (candidate_[s]) principal_[s] = largest_principal_stress(e.stress(s));
-  const ReferencePairs& pairs = e.pairs();
-  seeds_.assign(n, 0);
-#pragma omp parallel for schedule(dynamic, 512)
+  plane_.resize(n);
+#pragma omp parallel for schedule(dynamic, 512) if (n > kParallelSlots)
   for (Index s = 0; s < n; ++s) {
     if (!candidate_[s]) continue;
     const Index i = e.particle(s);
-    const Real ratio = principal_[s] / threshold_[i];
+    CrackPlane& plane = plane_[s];
+    if (fibres_of(i)) {
+      Vec3 direction;
+      principal_[s] = largest_principal_stress(e.stress(s), &direction);
+      // The fibre in the corotated frame, where the stress lives.
+      const Vec3 fibre = e.rotation(s).transpose() * phi_[i];
+      plane = crack_plane(e.stress(s), principal_[s], direction, fibre, tau_along_[i], tau_across_[i]);
+    } else {
+      principal_[s] = largest_principal_stress(e.stress(s));
+      plane.traction = principal_[s];
+      plane.threshold = threshold_[i];
+      plane.ratio = principal_[s] / threshold_[i];
+    }
+  }
+  const ReferencePairs& pairs = e.pairs();
+  seeds_.assign(n, 0);
+#pragma omp parallel for schedule(dynamic, 512) if (n > kParallelSlots)
+  for (Index s = 0; s < n; ++s) {
+    if (!candidate_[s]) continue;
+    const Index i = e.particle(s);
+    const Real ratio = plane_[s].ratio;
     bool seeds = ratio > 1;
     for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1] && seeds; ++k) {
       const Index t = pairs.other_slot[k], j = e.particle(t);
       if (!candidate_[t]) continue;
-      const Real other = principal_[t] / threshold_[j];
+      const Real other = plane_[t].ratio;
       if (other > ratio || (other == ratio && p.id[j] < p.id[i])) seeds = false;
     }
     seeds_[s] = seeds;
@@ -113,10 +170,19 @@ void Tearing::seed_cracks(const System& system) {
   std::vector<StressSample> samples;
   for (Index s : seeds) {
     const Index i = e.particle(s);
-    Vec3 direction;
-    const Real v = largest_principal_stress(e.stress(s), &direction);
-    // The crack plane's normal: the principal direction, rotated into the current frame.
-    const Vec3 axis = (e.rotation(s) * direction).normalized();
+    Vec3 axis;
+    Real v = plane_[s].traction, tau = plane_[s].threshold;
+    if (const FibreParams* f = fibres_of(i)) {
+      // The chosen plane's normal in the current frame, steered by the fibre (paper eq. 6'),
+      // less so the faster the material is pulled.
+      const Real beta = effective_penalty(penalty_[i], e.strain_rate(s), f->reference_rate);
+      axis = steer_crack_normal((e.rotation(s) * plane_[s].normal).normalized(), phi_[i], beta);
+    } else {
+      // The crack plane's normal: the principal direction, rotated into the current frame.
+      Vec3 direction;
+      v = largest_principal_stress(e.stress(s), &direction);
+      axis = (e.rotation(s) * direction).normalized();
+    }
     const Vec3 xi = e.current_position(s);
     samples.clear();
     for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
@@ -138,7 +204,7 @@ void Tearing::seed_cracks(const System& system) {
     FractureDisk disk;
     disk.axis = axis;
     disk.centre = xi + (bias * tp.location_bias * spacing) * axis;
-    disk.radius = crack_radius(tp, v, threshold_[i], h);
+    disk.radius = crack_radius(tp, v, tau, h);
     disk.rigidity = rigidity_[i];
     insert(disk, tp.growth_steps, std::to_string(p.id[i]));
     pending_.back().source_particle = i;
@@ -218,6 +284,7 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
 
 void Tearing::update_topology(System& system) {
   const Real t0 = system.time(), t1 = system.time() + system.dt();
+  if (!fibre_material_.empty()) update_fibres();
   for (const auto& sd : schedule_.due(t0, t1)) insert(sd.disk, sd.growth_steps, sd.source);
   if (any_threshold_) seed_cracks(system);
   for (auto& d : pending_) growing_.push_back(std::move(d));
@@ -231,7 +298,7 @@ void Tearing::update_topology(System& system) {
   std::vector<std::size_t> first(disks + 1, 0);
   if (grow_results_.size() < static_cast<std::size_t>(disks)) grow_results_.resize(disks);
   if (grow_scratch_.size() < static_cast<std::size_t>(omp_get_max_threads())) grow_scratch_.resize(omp_get_max_threads());
-#pragma omp parallel for schedule(dynamic, 1) if (disks > 1)
+#pragma omp parallel for schedule(dynamic, 1) if (disks > 8)
   for (Index k = 0; k < disks; ++k) grow(system, growing_[k], grow_results_[k], grow_scratch_[omp_get_thread_num()]);
   for (Index k = 0; k < disks; ++k) {
     first[k] = increments.size();
@@ -278,6 +345,20 @@ void Tearing::on_particles_changed(const std::vector<Index>& old_to_new, std::si
   rigidity_.swap(rigidity);
   threshold_.swap(threshold);
   opening_until_.swap(opening);
+  if (!fibre_material_.empty()) {
+    auto remap_vector = [&](auto& v, auto fill) {
+      std::remove_reference_t<decltype(v)> out(new_size, fill);
+      for (std::size_t i = 0; i < old_to_new.size() && i < v.size(); ++i)
+        if (old_to_new[i] >= 0) out[old_to_new[i]] = v[i];
+      v.swap(out);
+    };
+    remap_vector(fibre_material_, std::int32_t{-1});
+    remap_vector(theta_, Vec3::Zero().eval());
+    remap_vector(phi_, Vec3::Zero().eval());
+    remap_vector(penalty_, Real{1});
+    remap_vector(tau_along_, kNever);
+    remap_vector(tau_across_, kNever);
+  }
   auto remap = [&](GrowingDisk& d) {
     if (d.source_particle >= 0)
       d.source_particle = d.source_particle < static_cast<Index>(old_to_new.size()) ? old_to_new[d.source_particle] : -1;
@@ -333,6 +414,11 @@ void Tearing::add_frame_arrays(const System& system, std::vector<ExtensionArray>
   const std::vector<Index> label = elastic_->piece_labels();
   for (std::size_t s = 0; s < label.size(); ++s) piece.values[elastic_->particle(static_cast<Index>(s))] = label[s];
   out.push_back(std::move(piece));
+  if (fibre_material_.empty()) return;
+  ExtensionArray fibre{"fibre", 3, std::vector<double>(3 * n, 0.0)};  // current, unit; 0 without fibres
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) fibre.values[3 * i + c] = phi_[i][c];
+  out.push_back(std::move(fibre));
 }
 
 }  // namespace sph

@@ -12,6 +12,7 @@
 #include "elastic/elastic_solid.h"
 #include "fluids/extension.h"
 #include "fracture/cut_schedule.h"
+#include "fracture/fibres.h"
 #include "fracture/fracture_disk.h"
 #include "fracture/tearing_material.h"
 
@@ -32,11 +33,16 @@ class Tearing : public Extension {
   // A pair is dropped when its current length exceeds this many kernel supports (NOTES.md).
   static constexpr Real kBreakLength = 2.5;
 
-  // params[m]: the tearing block of material m, if any. rigidity_of / threshold_of: per
-  // particle, gamma and tau where a region or a particle file overrides the material's value
-  // (NaN: the material's; empty: none overridden). `schedule`: the scene's cuts (metres).
+  // Per particle, values that regions or particle files set over the material's (NaN, or an
+  // empty vector: the material's).
+  struct ParticleMaps {
+    std::vector<Real> rigidity, threshold, penalty;
+    std::vector<Vec3> fibre;  // reference fibre direction (scene frame)
+  };
+  // params[m] / fibres[m]: the tearing and fibre blocks of material m, if any. `schedule`:
+  // the scene's cuts (metres).
   Tearing(ElasticSolid& elastic, const System& system, std::vector<std::optional<TearingParams>> params,
-          std::vector<Real> rigidity_of = {}, std::vector<Real> threshold_of = {}, CutSchedule schedule = {});
+          ParticleMaps maps = {}, CutSchedule schedule = {}, std::vector<std::optional<FibreParams>> fibres = {});
 
   std::string name() const override { return "tearing"; }
   bool needs_neighbours() const override { return true; }  // the spatial hash finds a disk's pairs
@@ -70,6 +76,9 @@ class Tearing : public Extension {
   std::size_t disks_growing() const { return growing_.size(); }
   Real rigidity(Index particle) const { return rigidity_[particle]; }
   Real threshold(Index particle) const { return threshold_[particle]; }  // +inf: never seeds
+  bool has_fibre(Index particle) const { return !fibre_material_.empty() && fibre_material_[particle] >= 0; }
+  const Vec3& fibre(Index particle) const { return phi_[particle]; }  // current, unit (world frame)
+  Real penalty(Index particle) const { return penalty_[particle]; }
   // Fraction of its reference pairs a particle has lost (0 for non-elastic particles).
   Real damage(Index particle) const;
 
@@ -85,6 +94,10 @@ class Tearing : public Extension {
     long pairs_touched = 0, pairs_broken = 0;
   };
   void seed_cracks(const System& system);
+  void update_fibres();  // the current fibres from this step's rotations (and F)
+  const FibreParams* fibres_of(Index particle) const {
+    return fibre_material_.empty() || fibre_material_[particle] < 0 ? nullptr : &*fibres_[fibre_material_[particle]];
+  }
   // What one disk's growth step finds (one per disk, so disks grow in parallel).
   struct GrowResult {
     std::vector<std::pair<Index, Real>> increments;  // (pair id, opacity increase)
@@ -101,6 +114,13 @@ class Tearing : public Extension {
   ElasticSolid* elastic_;
   std::vector<std::optional<TearingParams>> params_;  // per material
   std::vector<Real> rigidity_, threshold_;            // per particle, resolved
+  // Fibres, per particle (empty when no material has any): the material whose fibre block
+  // applies (-1: none), the reference fibre theta, the current phi, beta, and the strengths
+  // along and across the fibres.
+  std::vector<std::optional<FibreParams>> fibres_;
+  std::vector<std::int32_t> fibre_material_;
+  std::vector<Vec3> theta_, phi_;
+  std::vector<Real> penalty_, tau_along_, tau_across_;
   std::vector<long> opening_until_;                   // per particle: seeds no crack before this step
   CutSchedule schedule_;
   std::vector<GrowingDisk> pending_;                  // inserted, not yet grown
@@ -116,6 +136,7 @@ class Tearing : public Extension {
   std::vector<std::uint8_t> candidate_;  // per slot: its stress bound reaches tau
   std::vector<std::uint8_t> seeds_;      // per slot: it seeds a crack this step
   std::vector<Real> principal_;           // per slot: largest principal stress of candidates
+  std::vector<CrackPlane> plane_;         // per slot: the plane a candidate would crack on
 };
 
 }  // namespace sph

@@ -19,6 +19,7 @@ MaterialRegistry default_material_registry() {
   register_fluid_kind(registry);
   register_elastic_kind(registry);
   register_tearing_fields(registry);
+  register_fibre_fields(registry);
   return registry;
 }
 
@@ -41,7 +42,8 @@ namespace {
 
 // Per-particle attributes that override a material's value where a region or a particle
 // file sets them (NaN: not set).
-const std::vector<std::string> kOverrideAttributes = {"rigidity", "tear_threshold"};
+const std::vector<std::string> kOverrideAttributes = {"rigidity", "tear_threshold", "penalty", "fibre_x", "fibre_y",
+                                                      "fibre_z"};
 
 std::string where(const Scene& scene, const std::string& path) {
   return scene.source_path.empty() ? path : scene.source_path + ": " + path;
@@ -157,12 +159,12 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
     for (const auto& [name, value] : region.attributes) {
       const std::string path = "regions." + std::to_string(r) + ".attributes." + name;
       if (!overrides.count(name)) {
-        std::string msg = path + ": unknown attribute (known: rigidity, tear_threshold)";
+        std::string msg = path + ": unknown attribute (known: rigidity, tear_threshold, penalty, fibre_x, fibre_y, fibre_z)";
         const std::string near = closest_name(name, kOverrideAttributes);
         if (!near.empty()) msg += "; did you mean '" + near + "'?";
         throw InputError(scene.source_path, msg);
       }
-      if (name == "rigidity" && !(value >= 0 && value <= 1))
+      if ((name == "rigidity" || name == "penalty") && !(value >= 0 && value <= 1))
         throw InputError(scene.source_path, path + ": expected a number in [0, 1], got " + format_number(value));
       if (name == "tear_threshold" && !(value > 0))
         throw InputError(scene.source_path, path + ": expected a number > 0 (Pa), got " + format_number(value));
@@ -184,6 +186,12 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
     if (std::isfinite(g) && !(g >= 0 && g <= 1))
       throw InputError(scene.source_path, "particle id " + std::to_string(p.id[i]) +
                                               ": attribute rigidity must be in [0, 1], got " + format_number(g));
+  }
+  for (std::size_t i = 0; i < overrides["penalty"].size(); ++i) {
+    const Real b = overrides["penalty"][i];
+    if (std::isfinite(b) && !(b >= 0 && b <= 1))
+      throw InputError(scene.source_path, "particle id " + std::to_string(p.id[i]) +
+                                              ": attribute penalty must be in [0, 1], got " + format_number(b));
   }
   for (std::size_t i = 0; i < overrides["tear_threshold"].size(); ++i) {
     const Real t = overrides["tear_threshold"][i];
@@ -227,13 +235,43 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
   // The tearing subsystem plugs in only when something can tear: an elastic particle whose
   // material has a tearing block or whose threshold a map sets, or a scheduled cut.
   std::vector<std::optional<TearingParams>> tearing(scene.materials.size());
-  for (std::size_t m = 0; m < scene.materials.size(); ++m)
-    if (elastic[m] && has_tearing(scene.materials[m].params)) tearing[m] = tearing_params(scene.materials[m].params);
+  std::vector<std::optional<FibreParams>> fibres(scene.materials.size());
+  for (std::size_t m = 0; m < scene.materials.size(); ++m) {
+    if (!elastic[m]) continue;
+    if (has_tearing(scene.materials[m].params)) tearing[m] = tearing_params(scene.materials[m].params);
+    if (has_fibres(scene.materials[m].params)) {
+      fibres[m] = fibre_params(scene.materials[m].params);
+      const std::string where = "materials." + scene.materials[m].name + ".fibres.";
+      if (fibres[m]->field == FibreParams::Field::Uniform && !(fibres[m]->direction.norm() > 0))
+        throw InputError(scene.source_path, where + "direction: expected a nonzero vector, got [0,0,0]");
+      if (fibres[m]->field == FibreParams::Field::AroundAxis && !(fibres[m]->axis.norm() > 0))
+        throw InputError(scene.source_path, where + "axis: expected a nonzero vector, got [0,0,0]");
+    }
+  }
   bool any_tearing = !scene.cuts.empty() || !scene.cut_paths.empty();
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (elastic[p.material[i]] &&
-        (tearing[p.material[i]] || (!overrides["tear_threshold"].empty() && std::isfinite(overrides["tear_threshold"][i]))))
+    if (elastic[p.material[i]] && (tearing[p.material[i]] || fibres[p.material[i]] ||
+                                   (!overrides["tear_threshold"].empty() && std::isfinite(overrides["tear_threshold"][i]))))
       any_tearing = true;
+  Tearing::ParticleMaps maps;
+  maps.rigidity = overrides["rigidity"];
+  maps.threshold = overrides["tear_threshold"];
+  maps.penalty = overrides["penalty"];
+  const auto& fx = overrides["fibre_x"];
+  const auto& fy = overrides["fibre_y"];
+  const auto& fz = overrides["fibre_z"];
+  if (!fx.empty() || !fy.empty() || !fz.empty()) {
+    maps.fibre.assign(p.size(), Vec3::Constant(std::numeric_limits<Real>::quiet_NaN()));
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Real x = fx.empty() ? NAN : fx[i], y = fy.empty() ? NAN : fy[i], z = fz.empty() ? NAN : fz[i];
+      if (std::isnan(x) && std::isnan(y) && std::isnan(z)) continue;
+      // A map sets the whole vector; a missing component counts as 0.
+      maps.fibre[i] = Vec3(std::isnan(x) ? 0 : x, std::isnan(y) ? 0 : y, std::isnan(z) ? 0 : z);
+      if (!(maps.fibre[i].norm() > 0))
+        throw InputError(scene.source_path, "particle id " + std::to_string(p.id[i]) +
+                                                ": attributes fibre_x, fibre_y, fibre_z give a zero fibre");
+    }
+  }
   if (!any_elastic && (!scene.cuts.empty() || !scene.cut_paths.empty()))
     throw InputError(scene.source_path, std::string(scene.cuts.empty() ? "cut_paths" : "cuts") +
                                             ": the scene has no elastic particles to cut");
@@ -244,9 +282,9 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
     ElasticSolid& solid_ref = *solid;
     system->add_extension(std::move(solid));
     if (any_tearing)
-      system->add_extension(std::make_unique<Tearing>(
-          solid_ref, *system, std::move(tearing), overrides["rigidity"], overrides["tear_threshold"],
-          CutSchedule(scene.cuts, scene.cut_paths, scene.units.sim_scale)));
+      system->add_extension(std::make_unique<Tearing>(solid_ref, *system, std::move(tearing), std::move(maps),
+                                                      CutSchedule(scene.cuts, scene.cut_paths, scene.units.sim_scale),
+                                                      std::move(fibres)));
   }
   return system;
 }
