@@ -63,17 +63,6 @@ void BM_DamBreak(benchmark::State& state, int which, int threads) {
     forces.push_back(after.forces - before.forces);
     integrate.push_back(after.integrate - before.integrate);
   }
-  auto median_ms = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2] * 1e3;
-  };
-  // Means too: the neighbour lists are rebuilt only every few steps (Verlet lists), and the
-  // medians leave those steps out.
-  auto mean_ms = [](const std::vector<double>& v) {
-    double sum = 0;
-    for (double x : v) sum += x;
-    return v.empty() ? 0.0 : sum / static_cast<double>(v.size()) * 1e3;
-  };
   state.counters["ms_per_step_mean"] = mean_ms(total);
   state.counters["hash_ms_mean"] = mean_ms(hash);
   const double step_ms = median_ms(total);

@@ -44,15 +44,6 @@ void BM_Tear(benchmark::State& state, bool tearing, int threads) {
     forces.push_back(after.forces - before.forces);
     hash.push_back(after.hash - before.hash);
   }
-  auto median_ms = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2] * 1e3;
-  };
-  auto mean_ms = [](const std::vector<double>& v) {
-    double sum = 0;
-    for (double x : v) sum += x;
-    return v.empty() ? 0.0 : sum / static_cast<double>(v.size()) * 1e3;
-  };
   state.counters["particles"] = static_cast<double>(system->particles().size());
   state.counters["threads"] = threads;
   state.counters["ms_per_step"] = median_ms(total);

@@ -217,17 +217,8 @@ void ElasticSolid::update_state(System& system) {
   for (Index s = 0; s < n; ++s) {
     const SlotState st = evaluate(s, current_, velocity_, rotation_[s]);
     if (st.used_svd) ++fallbacks;
-    const ElasticParams& e = params_of(s);
-    const Mat3& R = st.rotation;
-    rotation_[s] = R;
-    strain_[s] = st.strain;
-    stress_[s] = st.stress;
-    stress_term_[s] << R * st.stress * correction_[s], Eigen::RowVector3d::Zero();
-    hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
-    damping_power_[s] = st.damping_power;
-    strain_rate_[s] = st.strain_rate;
+    store(s, st);
     if (break_length_ > 0) overstretched_[s] = st.overstretched;
-    if (!deformation_.empty()) deformation_[s] = R * (Mat3::Identity() + st.grad_u);
   }
   svd_fallbacks_ += fallbacks;
   Real power = 0;  // serial, in slot order: the same bits at any thread count
@@ -251,8 +242,9 @@ std::vector<Index> ElasticSolid::overstretched_pairs() const {
   return out;
 }
 
-void ElasticSolid::refresh_slot(Index s) {
-  const SlotState st = evaluate(s, current_, velocity_, rotation_[s]);
+void ElasticSolid::refresh_slot(Index s) { store(s, evaluate(s, current_, velocity_, rotation_[s])); }
+
+void ElasticSolid::store(Index s, const SlotState& st) {
   const ElasticParams& e = params_of(s);
   const Mat3& R = st.rotation;
   rotation_[s] = R;

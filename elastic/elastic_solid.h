@@ -114,6 +114,7 @@ class ElasticSolid : public Extension {
   void remove_from_lists(const std::vector<Index>& dropped);  // ascending pair ids
   // Stress and what the force sweep reads of slot s, from this step's positions.
   void refresh_slot(Index s);
+  void store(Index s, const SlotState& st);  // slot s's state arrays from an evaluation
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
 
   std::vector<std::optional<ElasticParams>> params_;  // per material

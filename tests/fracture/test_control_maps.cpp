@@ -97,15 +97,18 @@ TEST(ControlMaps, ParticleFileColumnsOverrideTheMaterial) {
   }
 }
 
+// The message a scene is refused with, or "accepted".
+std::string rejection(const nlohmann::json& j) {
+  try {
+    make_system(j);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 TEST(ControlMaps, BadMapsAreRejectedWithTheirPath) {
-  auto message = [](const nlohmann::json& j) {
-    try {
-      make_system(j);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  const auto message = rejection;
   nlohmann::json j = tearable();
   j["regions"] = {{{"shape", box(Vec3(-1, -1, -1), Vec3(1, 1, 1))}, {"attributes", {{"rigidty", 0.5}}}}};
   EXPECT_NE(message(j).find("regions.0.attributes.rigidty: unknown attribute"), std::string::npos) << message(j);
@@ -127,14 +130,7 @@ TEST(ControlMaps, BadMapsAreRejectedWithTheirPath) {
 }
 
 TEST(ControlMaps, CutsAreValidated) {
-  auto message = [](const nlohmann::json& j) {
-    try {
-      make_system(j);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  const auto message = rejection;
   nlohmann::json j = block_scene(4, 4, 4);
   j["cuts"] = {cut(Vec3(0.02, 0.02, 0.02), Vec3(0, 0, 0), 0.1, 1)};
   EXPECT_NE(message(j).find("cuts.0.axis: expected a nonzero vector"), std::string::npos) << message(j);
