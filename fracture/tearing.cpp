@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "fluids/system.h"
@@ -81,6 +82,10 @@ void Tearing::update_fibres() {
 }
 
 void Tearing::insert(const FractureDisk& disk, int growth_steps, const std::string& source) {
+  if (!(disk.axis.norm() > 0) || !disk.centre.allFinite() || !(disk.radius > 0) || !std::isfinite(disk.radius) ||
+      !(disk.rigidity >= 0 && disk.rigidity <= 1))
+    throw std::invalid_argument("Tearing::insert: a disk needs a nonzero axis, a finite centre, a radius > 0 and a "
+                                "rigidity in [0, 1]");
   GrowingDisk d;
   d.disk = disk;
   d.disk.axis = disk.axis.normalized();

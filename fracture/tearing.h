@@ -52,7 +52,8 @@ class Tearing : public Extension {
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
 
   // Inserts a disk (metres) at the next topology update, grown over `growth_steps` steps:
-  // the call scheduled cuts, cut paths and the viewer's scalpel share.
+  // the call scheduled cuts, cut paths and the viewer's scalpel share. Throws
+  // std::invalid_argument for a zero axis, a radius <= 0 or a rigidity outside [0, 1].
   void insert(const FractureDisk& disk, int growth_steps, const std::string& source);
   // The records of the disks that finished growing since the last call, in order.
   std::vector<TearRecord> take_finished();

@@ -77,6 +77,21 @@ TEST(ScheduledCut, CutsAreMadeInTheStepThatReachesTheirTime) {
   EXPECT_GT(elastic_of(*system).broken_pairs(), 0);
 }
 
+TEST(ScheduledCut, InsertRefusesADegenerateDisk) {
+  nlohmann::json j = block_scene(4, 4, 4);
+  j["materials"]["jelly"]["tearing"] = {{"threshold", 1e12}};  // tearable, but nothing seeds
+  auto system = make_system(j);
+  Tearing& t = tearing_of(*system);
+  EXPECT_THROW(t.insert({Vec3::Zero(), Vec3::Zero(), 0.1, 1}, 6, "zero axis"), std::invalid_argument);
+  EXPECT_THROW(t.insert({Vec3::Zero(), Vec3(1, 0, 0), 0, 1}, 6, "no radius"), std::invalid_argument);
+  EXPECT_THROW(t.insert({Vec3::Zero(), Vec3(1, 0, 0), 0.1, 1.5}, 6, "rigidity"), std::invalid_argument);
+  EXPECT_EQ(t.disks_inserted(), 0);
+  t.insert({Vec3(0.02, 0.02, 0.02), Vec3(0, 2, 0), 0.1, 1}, 1, "scalpel");  // the axis is normalised
+  system->step();
+  EXPECT_EQ(t.disks_inserted(), 1);
+  EXPECT_EQ(elastic_of(*system).pieces(), 2);
+}
+
 TEST(CutPath, DisksAlongThePolylineAtTheBladeTimes) {
   CutPathDesc path;
   path.name = "stroke";
