@@ -373,9 +373,12 @@ void Tearing::on_particles_changed(const std::vector<Index>& old_to_new, std::si
 }
 
 Real Tearing::crack_roughness(const System& system, long* count) const {
+  return crack_roughness(system, elastic_->piece_labels(), count);
+}
+
+Real Tearing::crack_roughness(const System& system, const std::vector<Index>& label, long* count) const {
   const ElasticSolid& e = *elastic_;
   const ParticleSet& p = system.particles();
-  const std::vector<Index> label = e.piece_labels();
   std::unordered_map<ParticleId, Index> piece_of;
   piece_of.reserve(e.slots());
   for (std::size_t s = 0; s < e.slots(); ++s) piece_of[p.id[e.particle(static_cast<Index>(s))]] = label[s];
@@ -402,9 +405,9 @@ Real Tearing::crack_roughness(const System& system, long* count) const {
 void Tearing::add_statistics(const System& system, StatisticsMap& out) const {
   out["disks"] = static_cast<double>(disks_inserted_);
   long count = 0;
-  out["crack_roughness"] = crack_roughness(system, &count);
+  const std::vector<Index> label = elastic_->piece_labels();  // one union-find for all three
+  out["crack_roughness"] = crack_roughness(system, label, &count);
   out["crack_pairs"] = static_cast<double>(count);
-  const std::vector<Index> label = elastic_->piece_labels();
   out["largest_piece"] = static_cast<double>(std::count(label.begin(), label.end(), 0));
   out["second_piece"] = static_cast<double>(std::count(label.begin(), label.end(), 1));
 }

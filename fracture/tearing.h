@@ -95,6 +95,8 @@ class Tearing : public Extension {
     long pairs_touched = 0, pairs_broken = 0;
   };
   void seed_cracks(const System& system);
+  // crack_roughness() given the piece labels (ElasticSolid::piece_labels) already computed.
+  Real crack_roughness(const System& system, const std::vector<Index>& label, long* count) const;
   void update_fibres();  // the current fibres from this step's rotations (and F)
   const FibreParams* fibres_of(Index particle) const {
     return fibre_material_.empty() || fibre_material_[particle] < 0 ? nullptr : &*fibres_[fibre_material_[particle]];
