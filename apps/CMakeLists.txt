@@ -24,6 +24,27 @@ target_compile_definitions(sph_runner PRIVATE
 add_executable(sph sph/main.cpp)
 target_link_libraries(sph PRIVATE sph_runner sph_render_offscreen CLI11::CLI11 sph_build_flags)
 
+# sph_mesh: triangle surfaces (volume, components, closedness, OBJ and PLY); no OpenVDB.
+add_library(sph_mesh surface/mesh.cpp)
+target_include_directories(sph_mesh PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>)
+target_link_libraries(sph_mesh PUBLIC sph_common PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+
+# sph_surface: particles to level sets to meshes with OpenVDB (Debian's libopenvdb-dev), and
+# `sph surface` / `sph run --surface`. Found directly: Debian's FindOpenVDB module also asks
+# for Boost.Iostreams, which only OpenVDB's file I/O needs and this project does not use.
+find_path(SPH_OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
+find_library(SPH_OPENVDB_LIBRARY openvdb)
+find_package(TBB CONFIG QUIET)
+if(NOT SPH_OPENVDB_INCLUDE_DIR OR NOT SPH_OPENVDB_LIBRARY OR NOT TBB_FOUND)
+  message(FATAL_ERROR "OpenVDB or TBB not found: run scripts/install-deps.sh (it installs libopenvdb-dev)")
+endif()
+add_library(sph_openvdb INTERFACE)
+target_include_directories(sph_openvdb SYSTEM INTERFACE ${SPH_OPENVDB_INCLUDE_DIR})
+target_link_libraries(sph_openvdb INTERFACE ${SPH_OPENVDB_LIBRARY} TBB::tbb)
+add_library(sph_surface surface/particle_surface.cpp surface/run_info.cpp surface/surface_run.cpp)
+target_link_libraries(sph_surface PUBLIC sph_mesh PRIVATE sph_openvdb nlohmann_json::nlohmann_json
+  $<BUILD_INTERFACE:sph_build_flags>)
+
 # sph_render: the particle renderer (OpenGL 2.1), its camera and colour modes, and PNG files.
 # It links no OpenGL library: each front end brings its own (the offscreen one Mesa's OSMesa,
 # the viewer libGL), and the two must not meet in one executable.
@@ -31,13 +52,13 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(PNG REQUIRED)
 add_library(sph_render render/camera.cpp render/colour_map.cpp render/line_shapes.cpp render/particle_renderer.cpp
-  render/png_io.cpp)
+  render/mesh_renderer.cpp render/png_io.cpp)
 target_include_directories(sph_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>)
-target_link_libraries(sph_render PUBLIC sph_common PRIVATE PNG::PNG $<BUILD_INTERFACE:sph_build_flags>)
+target_link_libraries(sph_render PUBLIC sph_common sph_mesh PRIVATE PNG::PNG $<BUILD_INTERFACE:sph_build_flags>)
 
 # sph_render_offscreen: OSMesa contexts and `sph render` / `sph run --render`.
 add_library(sph_render_offscreen render/offscreen.cpp render/render_run.cpp)
-target_link_libraries(sph_render_offscreen PUBLIC sph_render PkgConfig::OSMESA PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+target_link_libraries(sph_render_offscreen PUBLIC sph_render sph_surface PkgConfig::OSMESA PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 
 # sph-view: the interactive viewer (freeglut window, libGL).
 find_package(OpenGL REQUIRED)

@@ -301,19 +301,46 @@ Ptr emitter_schema() {
                opt(non_negative("stop", nullptr, "s", "emission stops (default: never)"))});
 }
 
-Ptr output_schema() {
-  FieldSpec every = typed("every", FieldType::Integer, 10, "steps", "steps between frames");
-  every.min = 1, every.max = 2147483647;
-  return make({every, choice("format", {"vtp", "ply", "both"}, "vtp", "frame file format")});
-}
-
-const FieldSpec shape_field = typed("shape", FieldType::Object, nullptr, "", "shape");
-
 FieldSpec unit_interval(std::string name, json def, std::string desc) {
   FieldSpec f = number(std::move(name), std::move(def), "", std::move(desc));
   f.min = 0, f.max = 1;
   return f;
 }
+
+Ptr output_schema() {
+  FieldSpec every = typed("every", FieldType::Integer, 10, "steps", "steps between frames");
+  every.min = 1, every.max = 2147483647;
+  // How `sph render` and `sph run --render` draw the run, and how `sph surface` meshes it
+  // (apps/render, apps/surface); command-line flags override these.
+  FieldSpec width = typed("width", FieldType::Integer, 960, "pixels", "image width");
+  width.min = 1, width.max = 16384;
+  FieldSpec height = typed("height", FieldType::Integer, 540, "pixels", "image height");
+  height.min = 1, height.max = 16384;
+  const Ptr render = make(
+      {choice("colour", {"material", "speed", "pressure", "stress", "damage", "piece"}, "material", "what colour shows"),
+       width, height,
+       nested("camera", FieldType::Object, json::object(),
+              make({opt(typed("eye", FieldType::Vec3, nullptr, "scene", "camera position (default: fitted)")),
+                    opt(typed("target", FieldType::Vec3, nullptr, "scene", "point looked at (default: the particles' centre)"))}),
+              "camera"),
+       typed("box", FieldType::Boolean, true, "", "draw the domain's box"),
+       typed("surface", FieldType::Boolean, false, "", "draw the particles' surface instead of the particles")});
+  FieldSpec voxel = positive("voxel", 1.0 / 3, "spacings", "voxel size of the level set");
+  voxel.min = 0.05, voxel.max = 2;
+  FieldSpec sphere_radius = positive("sphere_radius", 1.0, "spacings", "radius of each particle's sphere");
+  sphere_radius.min = 0.5, sphere_radius.max = 4;
+  FieldSpec smoothing = typed("smoothing", FieldType::Integer, 1, "passes", "Gaussian filter passes over the level set");
+  smoothing.min = 0, smoothing.max = 20;
+  const Ptr surface = make({voxel, sphere_radius, smoothing,
+                            unit_interval("adaptivity", 0.0, "mesh adaptivity: 0 uniform, 1 fewest polygons"),
+                            choice("format", {"obj", "ply"}, "obj", "surface file format")});
+  return make({every, choice("format", {"vtp", "ply", "both"}, "vtp", "frame file format"),
+               nested("render", FieldType::Object, json::object(), render, "pictures of the run (sph render)"),
+               nested("surface", FieldType::Object, json::object(), surface, "surfaces of the run (sph surface)")});
+}
+
+const FieldSpec shape_field = typed("shape", FieldType::Object, nullptr, "", "shape");
+
 FieldSpec growth_steps_field() {
   FieldSpec f = typed("growth_steps", FieldType::Integer, 6, "steps",
                       "steps over which the disk grows from 0.25 to 1 of its radius (paper: 4 to 10)");

@@ -3,6 +3,7 @@
 #   docs/images/default_scene.png      the default scene (make run) at 1 s
 #   docs/images/tear_gamma_0.85.png    the Figure 1 analogue at gamma 0.85 ...
 #   docs/images/tear_gamma_0.3.png     ... and at 0.3, coloured by piece, after the tear
+#   docs/images/tear_gamma_0.3_surface.png  the same frame drawn as its surfaces (sph render --surface)
 #   docs/images/peel_slow.png          the Figure 5 peel, slow ...
 #   docs/images/peel_fast.png          ... and fast, coloured by damage
 #
@@ -33,5 +34,8 @@ run default "$root/scenes/default.json" 5000 default_scene.png --width 800 --hei
 # The tear has run its course by step 400 (2 s) at both gammas.
 run rigid "$root/scenes/tearing/stylised_tear.json" 400 tear_gamma_0.85.png --colour piece --width 640 --height 400
 run soft "$root/scenes/tearing/stylised_tear_soft.json" 400 tear_gamma_0.3.png --colour piece --width 640 --height 400
+"$sph" render "$work/soft" --surface --colour piece --width 640 --height 400 --no-video --quiet > /dev/null
+cp "$work/soft/frames/$(printf 'frame_%06d.png' 1)" "$images/tear_gamma_0.3_surface.png"
+echo "wrote docs/images/tear_gamma_0.3_surface.png"
 run slow "$root/scenes/tearing/fibre_peel_slow.json" 600 peel_slow.png --colour damage --width 640 --height 400 --no-box
 run fast "$root/scenes/tearing/fibre_peel_fast.json" 240 peel_fast.png --colour damage --width 640 --height 400 --no-box

@@ -82,7 +82,7 @@ ParticleRenderer::~ParticleRenderer() {
   if (program_) glDeleteProgram(program_);
 }
 
-void ParticleRenderer::draw(const io::Frame& frame, const Camera& camera, const DrawOptions& options) {
+void begin_picture(const Camera& camera, const DrawOptions& options) {
   glViewport(0, 0, camera.width, camera.height);
   glClearColor(options.background[0], options.background[1], options.background[2], 1);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -96,8 +96,12 @@ void ParticleRenderer::draw(const io::Frame& frame, const Camera& camera, const 
   if (options.box) {
     std::vector<float> edges;
     add_box_edges(edges, options.box->first, options.box->second);
-    draw_lines(edges, {0.45f, 0.47f, 0.52f});
+    draw_line_segments(edges, {0.45f, 0.47f, 0.52f});
   }
+}
+
+void ParticleRenderer::draw(const io::Frame& frame, const Camera& camera, const DrawOptions& options) {
+  begin_picture(camera, options);
 
   const std::vector<Rgb> colours = particle_colours(frame, options.colour, nullptr, options.material_colours);
   const std::size_t n = frame.size();
@@ -130,7 +134,7 @@ void ParticleRenderer::draw(const io::Frame& frame, const Camera& camera, const 
   }
 }
 
-void ParticleRenderer::draw_lines(const std::vector<float>& ends, const Rgb& colour, float width) {
+void draw_line_segments(const std::vector<float>& ends, const Rgb& colour, float width) {
   if (ends.empty()) return;
   glLineWidth(width);
   glColor3f(colour[0], colour[1], colour[2]);

@@ -20,6 +20,12 @@ struct DrawOptions {
   std::vector<Rgb> material_colours;  // per material index (empty: a fixed palette)
 };
 
+// Clears the viewport (camera.width x camera.height), loads the camera's matrices and draws
+// the box when asked: the start of every picture, of particles or of a surface.
+void begin_picture(const Camera& camera, const DrawOptions& options);
+// Line segments (xyz of both ends, scene units) in one colour, depth-tested.
+void draw_line_segments(const std::vector<float>& ends, const Rgb& colour, float width = 1);
+
 class ParticleRenderer {
  public:
   // Needs a current context; compiles the sphere shader (falls back to round flat points
@@ -34,7 +40,9 @@ class ParticleRenderer {
   bool shaded() const { return program_ != 0; }
   // Line segments (xyz of both ends, scene units) in one colour, depth-tested, over what
   // draw() left: fibres, fresh fracture disks. Uses draw()'s camera.
-  void draw_lines(const std::vector<float>& ends, const Rgb& colour, float width = 1);
+  void draw_lines(const std::vector<float>& ends, const Rgb& colour, float width = 1) {
+    draw_line_segments(ends, colour, width);
+  }
 
  private:
   unsigned program_ = 0;

@@ -1,4 +1,4 @@
-// `sph`: the command line of DESIGN.md (run, validate, diff, render, --version).
+// `sph`: the command line of DESIGN.md (run, validate, diff, render, surface, --version).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -35,29 +35,54 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--force", run.force, "clear a non-empty output folder");
   bool quiet = false;
   run_cmd->add_flag("--quiet", quiet, "no progress bar");
-  bool render_after = false;
+  bool render_after = false, surface_after = false;
   run_cmd->add_flag("--render", render_after, "also draw every frame as a PNG beside it (as `sph render`)");
+  run_cmd->add_flag("--surface", surface_after,
+                    "also write every frame's surface (as `sph surface`); with --render, draw the surfaces");
 
   // Rendering options, shared by `sph render` and `sph run --render`.
+  // Rendering options, shared by `sph render` and `sph run --render`; what is not given comes
+  // from the scene's output.render block.
   sph::render::RenderOptions render;
-  std::string colour = "material";
+  std::string colour;
   std::vector<double> eye, target;
-  bool no_box = false, no_video = false;
+  int width = 0, height = 0;
+  bool no_box = false, no_video = false, draw_surface = false;
   auto add_render_options = [&](CLI::App* cmd) {
     cmd->add_flag("--no-box", no_box, "do not draw the domain's box");
     cmd->add_flag("--no-video", no_video, "do not make run.mp4 even when ffmpeg is installed");
     cmd->add_option("--colour", colour, "colour by: material, speed, pressure, stress, damage, piece");
-    cmd->add_option("--width", render.width, "image width in pixels (default 960)")->check(CLI::Range(1, 16384));
-    cmd->add_option("--height", render.height, "image height in pixels (default 540)")->check(CLI::Range(1, 16384));
+    cmd->add_option("--width", width, "image width in pixels (default 960)")->check(CLI::Range(1, 16384));
+    cmd->add_option("--height", height, "image height in pixels (default 540)")->check(CLI::Range(1, 16384));
     cmd->add_option("--eye", eye, "camera position x y z (scene units; default: fitted)")->expected(3);
     cmd->add_option("--target", target, "point the camera looks at, x y z (default: the particles' centre)")->expected(3);
   };
+  // Surface options, shared by `sph surface`, `sph run --surface` and `sph render --surface`;
+  // what is not given comes from the scene's output.surface block.
+  sph::surface::SurfaceOverrides surface;
+  auto add_surface_options = [&](CLI::App* cmd) {
+    cmd->add_option("--voxel", surface.voxel, "voxel size in particle spacings (default 1/3)");
+    cmd->add_option("--sphere-radius", surface.sphere_radius, "radius of each particle's sphere in spacings (default 1)");
+    cmd->add_option("--smoothing", surface.smoothing, "Gaussian smoothing passes over the level set (default 1)");
+    cmd->add_option("--adaptivity", surface.adaptivity, "mesh adaptivity, 0 (uniform) to 1 (fewest polygons)");
+  };
   add_render_options(run_cmd);
+  add_surface_options(run_cmd);
+  run_cmd->add_option("--surface-format", surface.format, "surface files: obj or ply (default obj)");
   std::string render_dir;
   auto* render_cmd = app.add_subcommand("render", "draw every frame of a finished run as a PNG beside it");
   render_cmd->add_option("run_dir", render_dir, "run folder (with frames.pvd)")->required();
   add_render_options(render_cmd);
+  render_cmd->add_flag("--surface", draw_surface, "draw each frame's surface instead of its particles");
+  add_surface_options(render_cmd);
   render_cmd->add_flag("--quiet", quiet, "no progress line");
+
+  std::string surface_dir;
+  auto* surface_cmd = app.add_subcommand("surface", "write the surface of every frame of a finished run (OBJ or PLY)");
+  surface_cmd->add_option("run_dir", surface_dir, "run folder (with frames.pvd)")->required();
+  add_surface_options(surface_cmd);
+  surface_cmd->add_option("--format", surface.format, "obj or ply (default obj)");
+  surface_cmd->add_flag("--quiet", quiet, "no progress line");
 
   auto* validate_cmd = app.add_subcommand("validate", "check a scene, run nothing");
   validate_cmd->add_option("scene", scene, "scene file (JSON)")->required();
@@ -84,19 +109,24 @@ int main(int argc, char** argv) {
   }
   auto render_options = [&]() -> bool {
     try {
-      render.colour = sph::render::parse_colour_mode(colour);
+      if (!colour.empty()) render.colour = sph::render::parse_colour_mode(colour);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "sph: --colour: %s\n", e.what());
       return false;
     }
     if (eye.size() == 3) render.eye = sph::Vec3(eye[0], eye[1], eye[2]);
     if (target.size() == 3) render.target = sph::Vec3(target[0], target[1], target[2]);
-    render.box = !no_box;
+    if (width > 0) render.width = width;
+    if (height > 0) render.height = height;
+    if (no_box) render.box = false;
+    if (draw_surface) render.surface = true;
+    render.surface_options = surface;
     render.video = !no_video;
     render.progress = !quiet;
     return true;
   };
   if (*render_cmd) return render_options() ? sph::render::render_command(render_dir, render) : sph::kExitBadInput;
+  if (*surface_cmd) return sph::surface::surface_command(surface_dir, surface, !quiet);
   if (*run_cmd) {
     if (steps_opt->count()) run.steps = steps;
     if (duration_opt->count()) run.duration = duration;
@@ -105,8 +135,13 @@ int main(int argc, char** argv) {
     if (render_after && !render_options()) return sph::kExitBadInput;
     std::string out_dir;
     const int code = sph::run_command(scene, sets, run, &out_dir);
-    if (!render_after || code != sph::kExitOk) return code;
-    return sph::render::render_command(out_dir, render);
+    if (code != sph::kExitOk) return code;
+    if (surface_after) {
+      const int surfaced = sph::surface::surface_command(out_dir, surface, !quiet);
+      if (surfaced != sph::kExitOk) return surfaced;
+      render.surface = true;
+    }
+    return render_after ? sph::render::render_command(out_dir, render) : code;
   }
   if (*validate_cmd) return sph::validate_command(scene, sets, max_particles);
   if (*diff_cmd) return sph::diff_command(run_a, run_b, tol);

@@ -7,12 +7,16 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <unistd.h>
 
 #include "render/camera.h"
 #include "render/colour_map.h"
 #include "render/offscreen.h"
 #include "render/png_io.h"
 #include "render/particle_renderer.h"
+#include "render/mesh_renderer.h"
+#include "surface/particle_surface.h"
 
 namespace sph::render {
 namespace {
@@ -108,6 +112,42 @@ TEST(Render, ColourModesChangeThePixels) {
   EXPECT_EQ(context.pixels(), by_material);
 }
 
+// The block's surface (apps/surface) drawn instead of its particles: a solid face, so every
+// pixel well inside the silhouette is drawn (the spheres left gaps), nothing clear of it, and
+// the vertices carry the particles' colours (speed rising along x).
+TEST(Render, TheSurfaceFillsTheBlocksSilhouetteInItsParticlesColours) {
+  OffscreenContext context(kSize, kSize);
+  DrawOptions options;
+  surface::SurfaceOptions surface_options;
+  surface_options.spacing = 0.1;
+  const io::Frame frame = block_frame();
+  const surface::TriangleMesh mesh = surface::surface_of_frame(frame, surface_options);
+  const Camera camera = front_camera();
+  draw_surface(mesh, frame, camera, options);
+  const auto rgba = context.pixels();
+  const Pixel background{static_cast<int>(std::lround(options.background[0] * 255)),
+                         static_cast<int>(std::lround(options.background[1] * 255)),
+                         static_cast<int>(std::lround(options.background[2] * 255))};
+  const double half = 0.25 * camera.pixels_per_unit() / 2.75, c = 0.5 * kSize;
+  int inside = 0, inside_drawn = 0, outside = 0, outside_drawn = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const double dx = std::abs(x + 0.5 - c), dy = std::abs(y + 0.5 - c);
+      const bool drawn = !(at(rgba, x, y) == background);
+      if (std::max(dx, dy) < half - 6) ++inside, inside_drawn += drawn;
+      if (std::max(dx, dy) > half + 4) ++outside, outside_drawn += drawn;
+    }
+  ASSERT_GT(inside, 500);
+  EXPECT_EQ(inside_drawn, inside);
+  EXPECT_EQ(outside_drawn, 0) << "of " << outside;
+  options.colour = ColourMode::Speed;
+  draw_surface(mesh, frame, camera, options);
+  const auto by_speed = context.pixels();
+  const int y = kSize / 2, left = kSize / 2 - 20, right = kSize / 2 + 20;
+  const Pixel l = at(by_speed, left, y), r = at(by_speed, right, y);
+  EXPECT_GT(r.r + r.g + r.b, l.r + l.g + l.b + 60);
+}
+
 TEST(Render, ThePngReadsBackAtItsSize) {
   OffscreenContext context(kSize, 120);
   ParticleRenderer renderer;
@@ -184,6 +224,49 @@ TEST(RenderCommand, RunWithRenderWritesAPngPerFrame) {
     EXPECT_EQ(h, 90);
   }
   EXPECT_EQ(frames, 3);  // steps 0, 20 and 40
+  fs::remove_all(out);
+}
+
+// The scene's output.render block sets size and colour; a flag overrides it. With ffmpeg
+// installed (scripts/debian-packages.txt) the run gets a video with one picture per frame.
+TEST(RenderCommand, SceneSettingsFlagsAndVideo) {
+  namespace fs = std::filesystem;
+  const fs::path out = fs::temp_directory_path() / ("sph_render_scene_test_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string run = std::string(SPH_BINARY) + " run " + SPH_SOURCE_DIR +
+                          "/scenes/elastic/jelly_drop.json --steps 40 --every 10 --quiet --out " + out.string() +
+                          " --set output.render.width=120 --set output.render.height=64" +
+                          " --set 'output.render.camera.eye=[0.5,-0.6,0.3]' > /dev/null";
+  ASSERT_EQ(std::system(run.c_str()), 0) << run;
+  const std::string render = std::string(SPH_BINARY) + " render " + out.string() + " --quiet > /dev/null";
+  ASSERT_EQ(std::system(render.c_str()), 0) << render;
+  int w = 0, h = 0;
+  const auto scene_sized = read_png((out / "frames" / "frame_000004.png").string(), &w, &h);
+  EXPECT_EQ(w, 120);
+  EXPECT_EQ(h, 64);
+  // Five pictures, 30 per second: the video lasts 5/30 s.
+  const fs::path video = out / "run.mp4";
+  ASSERT_TRUE(fs::exists(video));
+  EXPECT_FALSE(fs::exists(out / "run.partial.mp4"));
+  const std::string probe = "ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames,width "
+                            "-of csv=p=0 '" + video.string() + "' > '" + (out / "probe.txt").string() + "'";
+  ASSERT_EQ(std::system(probe.c_str()), 0);
+  std::ifstream probe_out(out / "probe.txt");
+  std::string line;
+  std::getline(probe_out, line);
+  EXPECT_EQ(line, "120,5");
+  // --width wins over the scene; --surface draws surfaces, which differ from the particles.
+  const std::string again = std::string(SPH_BINARY) + " render " + out.string() +
+                            " --quiet --no-video --width 90 --surface > /dev/null";
+  ASSERT_EQ(std::system(again.c_str()), 0) << again;
+  const auto surface = read_png((out / "frames" / "frame_000004.png").string(), &w, &h);
+  EXPECT_EQ(w, 90);
+  EXPECT_EQ(h, 64);
+  const std::string particles = std::string(SPH_BINARY) + " render " + out.string() +
+                                " --quiet --no-video --width 90 > /dev/null";
+  ASSERT_EQ(std::system(particles.c_str()), 0) << particles;
+  EXPECT_NE(read_png((out / "frames" / "frame_000004.png").string(), &w, &h), surface);
+  EXPECT_NE(scene_sized.size(), surface.size());
   fs::remove_all(out);
 }
 
