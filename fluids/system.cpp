@@ -400,6 +400,7 @@ void System::emit() {
       const Real travelled = em.speed * dt() * (Real(k) / count) / sim_scale();
       const Vec3 x = em.position + rr * (std::cos(ang) * u + std::sin(ang) * w) + travelled * d;
       particles_.add(x, em.speed * d, emitter_mass_[e], mat);
+      exchanged_energy_ += emitter_mass_[e] * (0.5 * em.speed * em.speed - scene_.solver.gravity.dot(x * sim_scale()));
       handle_of_.push_back(-1);
       anchor_.push_back(x);
       ++emitted_;
@@ -426,6 +427,10 @@ void System::drain() {
         break;
       }
   if (!any) return;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!keep[i])
+      exchanged_energy_ -= particles_.mass[i] * (0.5 * particles_.velocity_eval[i].squaredNorm() -
+                                                 scene_.solver.gravity.dot(particles_.position[i] * sim_scale()));
   const auto old_to_new = particles_.compact(keep);
   particles_changed(old_to_new);
 }

@@ -78,6 +78,9 @@ class System {
   Real external_work() const { return external_work_; }
   // Gravitational potential energy (J): sum -m g . x, x in metres (uniform gravity only).
   Real potential_energy() const;
+  // Energy (J) emitted particles brought in less what drained particles took out, each
+  // counted as 1/2 m |v|^2 - m g . x: the emitters' and drains' share of the energy budget.
+  Real exchanged_energy() const { return exchanged_energy_; }
 
  private:
   void update_neighbourhoods(bool may_reorder);
@@ -148,6 +151,7 @@ class System {
   long steps_ = 0;
   long emitted_ = 0, drained_ = 0;
   Real external_work_ = 0;
+  Real exchanged_energy_ = 0;
   PhaseTimes times_;
 };
 

@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "common/frame_io.h"
 #include "common/run_diff.h"
 #include "common/scene_parse.h"
 #include "fluids/statistics.h"
 #include "fracture/tearing.h"
+#include "runner/guard.h"
 #include "runner/progress.h"
 #include "runner/version.h"
 
@@ -44,16 +46,6 @@ std::uint64_t state_hash(const ParticleSet& p) {
   return hsh;
 }
 
-
-bool state_is_finite(const ParticleSet& p, std::string& what) {
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (!p.position[i].allFinite() || !p.velocity_eval[i].allFinite() || !std::isfinite(p.density[i])) {
-      what = "particle id " + std::to_string(p.id[i]) + " (material " + std::to_string(p.material[i]) +
-             ") has a non-finite position, velocity or density";
-      return false;
-    }
-  return true;
-}
 
 long resolve_steps(const Scene& scene, const RunOptions& o) {
   if (o.steps) return *o.steps;
@@ -115,7 +107,7 @@ io::Frame make_frame(const System& s) {
 }
 
 int run_system(System& system, const std::string& out_dir, long steps, int every, const std::string& format,
-               bool progress) {
+               bool progress, bool continue_when_unstable) {
   const fs::path dir(out_dir);
   fs::create_directories(dir / "frames");
   const Scene& scene = system.scene();
@@ -189,6 +181,22 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
   int frame_index = 0;
   StatisticsMap extension_stats;
 
+  std::string status = "ok", diagnostic;
+  std::optional<RunGuard> guard;
+  // Records the first instability; true when the run is to stop at it.
+  auto unstable = [&](const std::string& what) {
+    if (status == "ok") {
+      status = "unstable";
+      diagnostic = what;
+      if (progress) std::cerr << "\n";
+      std::cerr << "sph: unstable at " << what << (continue_when_unstable ? " (going on: --on-unstable continue)" : "")
+                << "\n";
+    }
+    return !continue_when_unstable;
+  };
+
+  // Writes a stats row and then, unless the energy check stops the run, the frame. Returns
+  // false when the run is to stop.
   auto write_output = [&]() {
     const ParticleSet& p = system.particles();
     extension_stats.clear();
@@ -197,6 +205,9 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
       const auto it = extension_stats.find(key);
       return it == extension_stats.end() ? 0.0 : it->second;
     };
+    std::string energy_diagnostic;
+    if (!guard) guard.emplace(system, stat("elastic_energy"));
+    const bool energy_ok = guard->within_energy_budget(system, stat("elastic_energy"), &energy_diagnostic);
     stats << system.step_count() << ',' << system.time() << ',' << system.dt() << ',' << p.size() << ','
           << kinetic_energy(p) << ',' << stat("elastic_energy") << ',' << max_speed(p) << ','
           << stat("broken_pairs") << ',' << stat("disks") << ',' << stat("pieces") << ',' << system.particles_emitted()
@@ -219,6 +230,7 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     write_tears();
     ms_since_row = 0;
     steps_since_row = 0;
+    if (!energy_ok && unstable(energy_diagnostic)) return false;
 
     char name[32];
     const io::Frame frame = make_frame(system);
@@ -234,13 +246,14 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     }
     io::write_pvd((dir / "frames.pvd").string(), pvd_entries);
     ++frame_index;
+    return true;
   };
 
   const auto wall_start = std::chrono::steady_clock::now();
-  std::string status = "ok", diagnostic;
-  write_output();
+  double guard_ms = 0;
+  bool go_on = write_output();
   ProgressBar bar(steps, progress);
-  for (long s = 0; s < steps; ++s) {
+  for (long s = 0; s < steps && go_on; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     system.step();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -248,14 +261,17 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     ms_since_row += ms;
     ++steps_since_row;
     const bool last = s + 1 == steps;
-    if ((s + 1) % every == 0 || last) {
-      if (!state_is_finite(system.particles(), diagnostic)) {
-        status = "unstable";
-        std::cerr << "sph: unstable at step " << system.step_count() << ": " << diagnostic << "\n";
-        break;
-      }
-      write_output();
-    }
+    // Every step, so the diagnostic names the step where the first bad value appeared; after
+    // the first instability (with --on-unstable continue) only the frames go on.
+    // Between stats rows the energy check leaves out the elastic energy (the extension's
+    // pass would cost a step): a lower bound, so it cannot stop a sound run, and a blow-up's
+    // kinetic energy still shows within a step or two.
+    std::string what;
+    const auto g0 = std::chrono::steady_clock::now();
+    const bool bad = status == "ok" && !guard->check_step(system, &what);
+    guard_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
+    if (bad && unstable(what)) break;
+    if ((s + 1) % every == 0 || last) go_on = write_output();
     bar.update(s + 1);
   }
   bar.finish();
@@ -315,6 +331,8 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
                                   {"pairs", crack.pairs},
                                   {"linearity", crack.linearity}};
   }
+  if (guard && guard->checks_energy()) summary["energy_excess"] = guard->worst_excess();
+  summary["guard_ms_per_step"] = system.step_count() > 0 ? guard_ms / system.step_count() : 0.0;  // (energy - budget) / margin, largest seen
   if (status != "ok") summary["diagnostic"] = diagnostic;
   write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
   std::printf("%s: %s, %zu particles, %ld steps, %.3f s simulated in %.2f s wall (%.3f ms/step median), output in %s\n",
@@ -352,7 +370,7 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
     return kExitFailure;
   }
   try {
-    return run_system(*system, dir.string(), steps, every, format, o.progress);
+    return run_system(*system, dir.string(), steps, every, format, o.progress, o.continue_when_unstable);
   } catch (const std::exception& e) {
     std::cerr << "sph: " << e.what() << "\n";
     return kExitFailure;

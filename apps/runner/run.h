@@ -28,6 +28,7 @@ struct RunOptions {
   bool force = false;                  // clear a non-empty output folder
   bool progress = true;
   std::uint64_t max_particles = 0;
+  bool continue_when_unstable = false;  // --on-unstable continue: keep going, still exit 3
 };
 
 // Loads the scene (with --set overrides), validates, builds and runs it. Returns the exit
@@ -37,8 +38,10 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
                 std::string* out_dir_used = nullptr);
 
 // Runs an already built system, writing outputs into out_dir (which must exist and be empty).
+// The runtime guard (runner/guard.h) stops it at the first instability with exit 3, or with
+// `continue_when_unstable` lets it run to the end and still returns 3.
 int run_system(System& system, const std::string& out_dir, long steps, int every, const std::string& format,
-               bool progress);
+               bool progress, bool continue_when_unstable = false);
 
 // `sph validate`: load, validate and build, run nothing.
 int validate_command(const std::string& scene_path, const std::vector<std::string>& sets, std::uint64_t max_particles);

@@ -35,6 +35,9 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--force", run.force, "clear a non-empty output folder");
   bool quiet = false;
   run_cmd->add_flag("--quiet", quiet, "no progress bar");
+  std::string on_unstable = "stop";
+  run_cmd->add_option("--on-unstable", on_unstable, "stop (default) or continue past the first instability (exit 3 either way)")
+      ->check(CLI::IsMember({"stop", "continue"}));
   bool render_after = false, surface_after = false;
   run_cmd->add_flag("--render", render_after, "also draw every frame as a PNG beside it (as `sph render`)");
   run_cmd->add_flag("--surface", surface_after,
@@ -132,6 +135,7 @@ int main(int argc, char** argv) {
     if (duration_opt->count()) run.duration = duration;
     if (seed_opt->count()) sets.push_back("solver.seed=" + std::to_string(seed));
     run.progress = !quiet;
+    run.continue_when_unstable = on_unstable == "continue";
     if (render_after && !render_options()) return sph::kExitBadInput;
     std::string out_dir;
     const int code = sph::run_command(scene, sets, run, &out_dir);
