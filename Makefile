@@ -6,7 +6,7 @@ SCENE ?= scenes/default.json
 OUT   ?= out/default
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test test-all bench clean
+.PHONY: all deps configure build run test test-all bench sanitize fuzz clean
 
 all: build
 
@@ -35,5 +35,20 @@ test-all: build
 bench: build
 	./$(BUILD)/bench/sph_bench
 
+# AddressSanitizer and UndefinedBehaviorSanitizer build of everything in build-asan/, then
+# the tests `make test` runs (docs/stability.md). Leaks inside Mesa and freeglut are not ours:
+# .ci/lsan.supp.
+SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+          LSAN_OPTIONS=suppressions=$(CURDIR)/.ci/lsan.supp
+sanitize: deps
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DSPH_SANITIZE=ON -DSPH_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	cmake --build build-asan -j$(JOBS)
+	$(SAN_ENV) ctest --test-dir build-asan --output-on-failure -j2 -LE long
+
+# libFuzzer targets (clang) in build-fuzz/, FUZZ_SECONDS each (scripts/fuzz.sh).
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	bash scripts/fuzz.sh $(FUZZ_SECONDS)
+
 clean:
-	rm -rf $(BUILD) out/default
+	rm -rf $(BUILD) build-asan build-fuzz out/default

@@ -21,6 +21,11 @@ target_compile_definitions(sph_runner PRIVATE
   SPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   SPH_FLAGS="${SPH_FLAGS_STRING} ${CMAKE_CXX_FLAGS_RELEASE}" SPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
+# The fuzzing build needs the runner alone (its material registry and build_system).
+if(SPH_FUZZ)
+  return()
+endif()
+
 add_executable(sph sph/main.cpp)
 target_link_libraries(sph PRIVATE sph_runner sph_render_offscreen CLI11::CLI11 sph_build_flags)
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cctype>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -348,6 +349,21 @@ FieldSpec growth_steps_field() {
   return f;
 }
 
+// A particle's kernel support may reach at most this many spacings: each particle would
+// then have some 4,000 neighbours (4/3 pi 10^3), far past any useful resolution. Beyond it
+// the lattice mass sum alone, over (2 h / spacing)^3 offsets, would not finish.
+constexpr double kMaxSupportInSpacings = 10;
+void check_support(const Scene& s, double spacing, const std::string& file, const std::string& path) {
+  const double support = s.solver.smoothing_radius / (spacing * s.units.sim_scale);
+  if (support > kMaxSupportInSpacings) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "the smoothing radius (solver.smoothing_radius, %g m) is %.4g spacings of %g scene units; at most %g",
+                  s.solver.smoothing_radius, support, spacing, kMaxSupportInSpacings);
+    fail(file, path, text);
+  }
+}
+
 }  // namespace
 
 const Schema& scene_schema() {
@@ -588,6 +604,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
           fail(file, fpath, "particle file not found: \"" + b.particle_file + "\"");
       }
       b.spacing = v["spacing"].get<double>();
+      check_support(s, b.spacing, file, json_path(path, "spacing"));
       b.jitter = v["jitter"].get<double>();
       b.velocity = json_to_vec3(v["velocity"]);
       s.bodies.push_back(std::move(b));
@@ -707,6 +724,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     e.rate = v["rate"].get<double>();
     e.speed = v["speed"].get<double>();
     e.spacing = v["spacing"].get<double>();
+    check_support(s, e.spacing, file, json_path(path, "spacing"));
     e.radius = v["radius"].get<double>();
     e.start = v["start"].get<double>();
     if (v.contains("stop")) {

@@ -194,7 +194,10 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
 
   // Positions gathered into hash order once, one array per coordinate, so that the
   // candidates of a row of cells are contiguous in memory and their distances vectorise.
-  auto& [gx, gy, gz] = out.gathered_;
+  // (References, not a structured binding: clang 14 cannot capture those in OpenMP regions.)
+  std::vector<Real>& gx = out.gathered_[0];
+  std::vector<Real>& gy = out.gathered_[1];
+  std::vector<Real>& gz = out.gathered_[2];
   gx.resize(n);
   gy.resize(n);
   gz.resize(n);

@@ -1,0 +1,7 @@
+// libFuzzer target: CSV and PLY particle files (the first byte picks the reader).
+#include "fuzz_inputs.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  sph::fuzz::particle_file_input(data, size);
+  return 0;
+}
