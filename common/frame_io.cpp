@@ -349,9 +349,12 @@ struct VtpReader {
       }
     } else {
       a.reals.resize(values);
-      if (t.size == 8) std::memcpy(a.reals.data(), p, values * 8);
-      else
+      // (memcpy of zero bytes from an empty vector's null data() is still undefined.)
+      if (t.size == 8) {
+        if (values > 0) std::memcpy(a.reals.data(), p, values * 8);
+      } else {
         for (std::size_t i = 0; i < values; ++i) a.reals[i] = load_real(p + i * 4, t);
+      }
     }
     return a;
   }
