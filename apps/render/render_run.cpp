@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "common/frame_io.h"
+#include "common/schema.h"
 #include "render/mesh_renderer.h"
 #include "render/offscreen.h"
 #include "render/particle_renderer.h"
@@ -39,8 +40,7 @@ std::pair<Vec3, Vec3> bounds(const io::Frame& f, double radius) {
 
 std::optional<Vec3> vec3_at(const nlohmann::json& block, const char* key) {
   if (!block.contains(key)) return std::nullopt;
-  const auto& j = block.at(key);
-  return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
+  return json_to_vec3(block.at(key));
 }
 
 // The command line's settings over the scene's output.render block.

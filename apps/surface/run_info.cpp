@@ -5,11 +5,9 @@
 #include <fstream>
 #include <limits>
 
-namespace sph::surface {
+#include "common/schema.h"
 
-namespace {
-Vec3 vec3_of(const nlohmann::json& j) { return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()); }
-}  // namespace
+namespace sph::surface {
 
 RunInfo read_run_info(const std::string& run_dir) {
   RunInfo info;
@@ -25,7 +23,7 @@ RunInfo read_run_info(const std::string& run_dir) {
     for (const auto& b : scene.at("bodies"))
       if (b.contains("spacing") && b.at("spacing").is_number()) spacing = std::min(spacing, b.at("spacing").get<double>());
     if (std::isfinite(spacing)) info.spacing = spacing;
-    info.domain = std::make_pair(vec3_of(scene.at("domain").at("min")), vec3_of(scene.at("domain").at("max")));
+    info.domain = std::make_pair(json_to_vec3(scene.at("domain").at("min")), json_to_vec3(scene.at("domain").at("max")));
     // Materials are numbered in the order of their names, as nlohmann::json stores them.
     for (const auto& [name, m] : scene.at("materials").items()) info.material_kinds.push_back(m.at("kind").get<std::string>());
     const nlohmann::json& output = scene.at("output");
