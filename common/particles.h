@@ -52,4 +52,11 @@ struct ParticleSet {
   void reserve(std::size_t n);
 };
 
+// Every array, the attributes and next_id (common/state_io.h).
+template <class Archive>
+void state_fields(Archive& a, ParticleSet& p) {
+  a(p.position), a(p.velocity), a(p.velocity_eval), a(p.acceleration), a(p.mass), a(p.density), a(p.pressure);
+  a(p.material), a(p.id), a(p.flags), a(p.attributes), a(p.next_id);
+}
+
 }  // namespace sph

@@ -412,6 +412,15 @@ void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3
   ++rebuilds_;
 }
 
+void SkinNeighbourLists::restore(const SpatialHash& hash, const std::vector<Vec3>& built_at, long rebuilds) {
+  if (built_at.empty()) {
+    built_ = false;
+  } else {
+    rebuild(hash, built_at);
+  }
+  rebuilds_ = rebuilds;
+}
+
 void SkinNeighbourLists::neighbours(const std::vector<Vec3>& positions, NeighbourList& out) const {
   if (!built_) throw std::logic_error("SkinNeighbourLists::neighbours: no candidates (rebuild first)");
   filter_neighbour_list(candidates_, positions, radius_, out);

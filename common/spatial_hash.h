@@ -164,6 +164,11 @@ class SkinNeighbourLists {
 
   const NeighbourList& candidates() const { return candidates_; }
   long rebuilds() const { return rebuilds_; }
+  // Checkpoints: the positions of the last rebuild (empty when there are no candidates).
+  // restore() rebuilds from them the very candidates that rebuild made (`hash` built from
+  // `built_at`), so a resumed run filters the same rows in the same order.
+  const std::vector<Vec3>& built_at() const { return built_ ? built_at_ : kNoPositions; }
+  void restore(const SpatialHash& hash, const std::vector<Vec3>& built_at, long rebuilds);
 
  private:
   Real radius_ = 0, skin_ = 0;
@@ -171,6 +176,7 @@ class SkinNeighbourLists {
   long rebuilds_ = 0;
   NeighbourList candidates_;
   std::vector<Vec3> built_at_;  // positions at the last rebuild
+  static inline const std::vector<Vec3> kNoPositions{};
 };
 
 }  // namespace sph

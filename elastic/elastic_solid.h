@@ -35,6 +35,9 @@ class ElasticSolid : public Extension {
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
+  // Every array below but the materials' parameters (fixed by the scene).
+  void save_state(StateWriter& out) const override { fields(out, *this); }
+  void load_state(StateReader& in) override { fields(in, *this); }
 
   // --- state, per elastic slot (slots follow particle order) ---
   std::size_t slots() const { return particle_.size(); }
@@ -124,6 +127,15 @@ class ElasticSolid : public Extension {
   void refresh_slot(Index s);
   void store(Index s, const SlotState& st);  // slot s's state arrays from an evaluation
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.pairs_), a(s.pair_w_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
+    a(s.particle_), a(s.slot_of_), a(s.material_), a(s.reference_), a(s.reference4_), a(s.current_), a(s.velocity_);
+    a(s.volume_), a(s.mass_), a(s.support_), a(s.correction_), a(s.reference_projector_), a(s.rotation_);
+    a(s.strain_), a(s.stress_), a(s.stress_term_), a(s.hourglass_predictor_), a(s.damping_power_), a(s.strain_rate_);
+    a(s.reference_pair_count_), a(s.broken_pairs_), a(s.dead_pairs_), a(s.break_length_), a(s.overstretched_);
+    a(s.deformation_), a(s.dissipated_), a(s.svd_fallbacks_), a(s.any_hourglass_);
+  }
 
   std::vector<std::optional<ElasticParams>> params_;  // per material
   ReferencePairs pairs_;

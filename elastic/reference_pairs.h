@@ -28,6 +28,15 @@ struct ReferencePairs {
   void rebuild_lists(std::size_t slots);
 };
 
+template <class Archive>
+void state_fields(Archive& a, ElasticPair& p) {
+  a(p.a), a(p.b);
+}
+template <class Archive>
+void state_fields(Archive& a, ReferencePairs& r) {
+  a(r.pairs), a(r.offset), a(r.pair_ids), a(r.other_slot);
+}
+
 // Pairs of slots within distance h (strictly) of each other at `reference` (metres) that
 // share a `group` (a body: separate bodies are never glued together), and, when `support`
 // is given, closer than the smaller support of the two. Each slot keeps its nearest `cap`

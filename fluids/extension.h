@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/state_io.h"
 #include "common/types.h"
 
 namespace sph {
@@ -44,6 +45,12 @@ class Extension {
   // index they store. After particles are appended (emitters) it is the identity over the
   // old particles, and `new_size` counts the new ones too.
   virtual void on_particles_changed(const std::vector<Index>& /*old_to_new*/, std::size_t /*new_size*/) {}
+
+  // Checkpoints: everything the extension changes while the system steps (load_state is
+  // called on an extension built from the same scene, after the system's own state). An
+  // extension that keeps no such state needs neither.
+  virtual void save_state(StateWriter&) const {}
+  virtual void load_state(StateReader&) {}
 
   virtual void add_statistics(const System&, StatisticsMap&) const {}
   virtual void add_frame_arrays(const System&, std::vector<ExtensionArray>&) const {}

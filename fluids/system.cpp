@@ -108,6 +108,41 @@ void System::reorder_particles() {
   for (auto& e : extensions_) e->on_particles_changed(old_to_new, particles_.size());
 }
 
+void System::save_state(StateWriter& out) const {
+  out.section("system");
+  out(particles_), out(handle_of_), out(anchor_), out(emitter_accumulator_), out(rng_.state);
+  out(time_), out(steps_), out(emitted_), out(drained_), out(external_work_), out(exchanged_energy_);
+  out(last_reorder_), out(times_);
+  out(skin_lists_.built_at()), out(skin_lists_.rebuilds());
+  out(extensions_.size());
+  for (const auto& e : extensions_) {
+    out.section(e->name());
+    e->save_state(out);
+  }
+}
+
+void System::load_state(StateReader& in) {
+  in.section("system");
+  in(particles_), in(handle_of_), in(anchor_), in(emitter_accumulator_), in(rng_.state);
+  in(time_), in(steps_), in(emitted_), in(drained_), in(external_work_), in(exchanged_energy_);
+  in(last_reorder_), in(times_);
+  std::vector<Vec3> built_at;
+  long rebuilds = 0;
+  in(built_at), in(rebuilds);
+  if (!built_at.empty()) hash_.build(built_at);  // the hash the tearing queries saw
+  skin_lists_.restore(hash_, built_at, rebuilds);
+  if (!built_at.empty()) skin_lists_.neighbours(particles_.position, neighbours_);
+  std::size_t extensions = 0;
+  in(extensions);
+  if (extensions != extensions_.size())
+    throw StateError("checkpoint: " + std::to_string(extensions) + " extensions saved, the scene builds " +
+                     std::to_string(extensions_.size()));
+  for (auto& e : extensions_) {
+    in.section(e->name());
+    e->load_state(in);
+  }
+}
+
 void System::add_extension(std::unique_ptr<Extension> extension) { extensions_.push_back(std::move(extension)); }
 
 void System::step() {

@@ -24,6 +24,10 @@ struct PhaseTimes {
   double hash = 0, density = 0, state = 0, topology = 0, forces = 0, integrate = 0, emit = 0;
   double total() const { return hash + density + state + topology + forces + integrate + emit; }
 };
+template <class Archive>
+void state_fields(Archive& a, PhaseTimes& t) {
+  a(t.hash), a(t.density), a(t.state), a(t.topology), a(t.forces), a(t.integrate), a(t.emit);
+}
 
 struct SystemSetup {
   Scene scene;                         // validated scene (units, solver, domain, boundaries, ...)
@@ -81,6 +85,15 @@ class System {
   // Energy (J) emitted particles brought in less what drained particles took out, each
   // counted as 1/2 m |v|^2 - m g . x: the emitters' and drains' share of the energy budget.
   Real exchanged_energy() const { return exchanged_energy_; }
+
+  // --- checkpoints (common/state_io.h) ---
+  // Everything a step changes: the particles, the handles' anchors, the emitters'
+  // accumulators and random state, the clock and counters, the phase times, the positions
+  // the Verlet candidates were built at, then each extension's state in order. load_state
+  // expects a system built from the same scene, with the same extensions; after it the
+  // system steps on with the same bits as the one that was saved.
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in);
 
  private:
   void update_neighbourhoods(bool may_reorder);

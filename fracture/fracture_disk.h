@@ -15,6 +15,11 @@ struct FractureDisk {
   Real rigidity = 1;           // gamma in [0, 1]
 };
 
+template <class Archive>
+void state_fields(Archive& a, FractureDisk& d) {
+  a(d.centre), a(d.axis), a(d.radius), a(d.rigidity);
+}
+
 // Where the segment p -> q crosses the plane of `disk`, or nothing. The plane splits space
 // half-open: a point on it counts as the side the axis points to, so a segment that ends on
 // the plane crosses it only when it comes from the other side, a segment lying in the plane

@@ -27,6 +27,10 @@ struct TearRecord {
   long pairs_touched = 0;   // pairs it gave some opacity
   long pairs_broken = 0;    // of those, pairs dropped in a step this disk added to them
 };
+template <class Archive>
+void state_fields(Archive& a, TearRecord& r) {
+  a(r.step), a(r.time), a(r.disk), a(r.source), a(r.pairs_touched), a(r.pairs_broken);
+}
 
 class Tearing : public Extension {
  public:
@@ -50,6 +54,11 @@ class Tearing : public Extension {
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
+  // The per-particle maps and fibres, the disks pending and growing, the records not yet
+  // taken, the breaks and the counters; the parameters and the cut schedule come from the
+  // scene.
+  void save_state(StateWriter& out) const override { fields(out, *this); }
+  void load_state(StateReader& in) override { fields(in, *this); }
 
   // Inserts a disk (metres) at the next topology update, grown over `growth_steps` steps:
   // the call scheduled cuts, cut paths and the viewer's scalpel share. Throws
@@ -65,6 +74,10 @@ class Tearing : public Extension {
     Vec3 midpoint;
     ParticleId a, b;
     bool by_cut = false;  // a scheduled or inserted cut (not a seeded crack) gave it opacity in its last step
+    template <class Archive>
+    friend void state_fields(Archive& a, Break& b) {
+      a(b.step), a(b.midpoint), a(b.a), a(b.b), a(b.by_cut);
+    }
   };
   const std::vector<Break>& breaks() const { return breaks_; }
 
@@ -114,7 +127,18 @@ class Tearing : public Extension {
     // Opacity given so far to each pair, by the pair's persistent ids, sorted.
     std::vector<std::pair<std::pair<ParticleId, ParticleId>, Real>> given;
     long pairs_touched = 0, pairs_broken = 0;
+    template <class Archive>
+    friend void state_fields(Archive& a, GrowingDisk& d) {
+      a(d.disk), a(d.growth_steps), a(d.grown), a(d.source_particle), a(d.offset), a(d.source), a(d.given);
+      a(d.pairs_touched), a(d.pairs_broken);
+    }
   };
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.rigidity_), a(s.threshold_), a(s.fibre_material_), a(s.theta_), a(s.phi_), a(s.penalty_), a(s.tau_along_);
+    a(s.tau_across_), a(s.mean_rate_), a(s.opening_until_), a(s.pending_), a(s.growing_), a(s.finished_);
+    a(s.breaks_), a(s.disks_inserted_), a(s.any_threshold_), a(s.max_support_);
+  }
   void seed_cracks(const System& system);
   // The principal direction (world frame) of the kernel-weighted mean stress over a slot and
   // its pair partners (TearingParams::normal_from_neighbourhood).

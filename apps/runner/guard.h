@@ -39,6 +39,9 @@ class RunGuard {
   // the run; summary.json records it as energy_excess, so a user sees how near a run came.
   Real worst_excess() const { return worst_excess_; }
   bool checks_energy() const { return checks_energy_; }
+  // Checkpoints: the starting energies and the worst excess so far.
+  void save_state(StateWriter& out) const { fields(out, *this); }
+  void load_state(StateReader& in) { fields(in, *this); }
 
   Real total_energy(const System& system, Real elastic_energy) const;
   Real budget(const System& system) const;
@@ -51,6 +54,10 @@ class RunGuard {
   Sums sums(const System& system, bool probe) const;
   Real margin(const System& system, Real free_mass) const;
   bool judge(const System& system, Real energy, Real free_mass, std::string* diagnostic);
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& s) {
+    a(s.start_energy_), a(s.start_above_floor_), a(s.worst_excess_), a(s.checks_energy_);
+  }
   Real start_energy_ = 0;        // J
   Real start_above_floor_ = 0;   // J, the starting energy measured from the domain's lowest point
   Real worst_excess_ = -INFINITY;

@@ -6,8 +6,8 @@
 
 namespace sph {
 
-ProgressBar::ProgressBar(long total, bool enabled)
-    : total_(total > 0 ? total : 1), enabled_(enabled), tty_(isatty(fileno(stderr))),
+ProgressBar::ProgressBar(long total, bool enabled, long first)
+    : total_(total > 0 ? total : 1), first_(first), enabled_(enabled), tty_(isatty(fileno(stderr))),
       start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
 
 void ProgressBar::update(long done) {
@@ -23,7 +23,7 @@ void ProgressBar::update(long done) {
   last_draw_ = now;
   last_percent_ = percent;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
-  const double left = done > 0 ? elapsed * (total_ - done) / done : 0;
+  const double left = done > first_ ? elapsed * (total_ - done) / (done - first_) : 0;
   constexpr int width = 30;
   const int filled = static_cast<int>(width * done / total_);
   std::string bar(filled, '#');

@@ -9,11 +9,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <csignal>
+#include <cstdlib>
 #include <optional>
 
 #include "common/frame_io.h"
 #include "common/run_diff.h"
 #include "common/scene_parse.h"
+#include "common/state_io.h"
 #include "fluids/statistics.h"
 #include "fracture/tearing.h"
 #include "runner/guard.h"
@@ -28,6 +31,12 @@ namespace {
 
 void write_text_atomically(const fs::path& path, const std::string& text) {
   io::write_file_atomically(path.string(), text);
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "cannot be read");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 // FNV-1a over the bytes of the final state (ids, positions, velocities): a fingerprint for
@@ -106,36 +115,81 @@ io::Frame make_frame(const System& s) {
   return f;
 }
 
-int run_system(System& system, const std::string& out_dir, long steps, int every, const std::string& format,
-               bool progress, bool continue_when_unstable) {
-  const fs::path dir(out_dir);
-  fs::create_directories(dir / "frames");
-  const Scene& scene = system.scene();
-  write_text_atomically(dir / "scene.json", scene.resolved.dump(2) + "\n");
+namespace {
 
-  // Probes follow the particle nearest their point at the start.
+constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr const char* kCheckpointFile = "checkpoint.bin";
+
+// What run_system keeps between steps besides the system: its outputs so far and its
+// settings, saved in every checkpoint so that a resumed run writes on where it stopped.
+struct RunnerState {
+  RunControl control;
+  int frame_index = 0;
+  std::vector<std::pair<double, std::string>> pvd_entries;
+  // Bytes of stats.csv, tears.csv and breaks.csv at the checkpoint; rows past them belong
+  // to steps after it.
+  std::uint64_t stats_bytes = 0, tears_bytes = 0, breaks_bytes = 0, breaks_written = 0;
+  std::string status = "ok", diagnostic;
+  std::vector<double> step_ms;
+  double ms_since_row = 0, guard_ms = 0, wall_s = 0;
+  long steps_since_row = 0;
+  long checkpoints = 0;       // written so far, the one being written included
+  double checkpoint_ms = 0;   // spent writing them
   std::vector<ParticleId> probe_id;
-  for (const auto& probe : scene.probes) {
-    const ParticleSet& p = system.particles();
-    ParticleId best = -1;
-    Real best_d = std::numeric_limits<Real>::infinity();
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const Real d = (p.position[i] - probe.point).squaredNorm();
-      if (d < best_d) best_d = d, best = p.id[i];
+  bool has_guard = false;
+  std::string version;  // build_info() of the binary that wrote the checkpoint
+};
+template <class Archive>
+void state_fields(Archive& a, RunnerState& r) {
+  a(r.control), a(r.frame_index), a(r.pvd_entries), a(r.stats_bytes), a(r.tears_bytes), a(r.breaks_bytes);
+  a(r.breaks_written), a(r.status), a(r.diagnostic), a(r.step_ms), a(r.ms_since_row), a(r.guard_ms), a(r.wall_s);
+  a(r.steps_since_row), a(r.checkpoints), a(r.checkpoint_ms), a(r.probe_id), a(r.has_guard), a(r.version);
+}
+
+// A test hook: SPH_TEST_KILL_AFTER_STEP=N makes the process SIGKILL itself once step N and
+// its outputs are written, as a crash would (tests/apps/test_checkpoint.cpp).
+long kill_after_step() {
+  const char* v = std::getenv("SPH_TEST_KILL_AFTER_STEP");
+  return v ? std::atol(v) : -1;
+}
+
+// The run, fresh or `resumed` from a checkpoint (then the system, `r` and the guard come
+// from it, and the outputs have been cut back to it).
+int run_loop(System& system, const fs::path& dir, RunnerState r, const std::optional<RunGuard>& resumed_guard,
+             bool resumed) {
+  const RunControl& control = r.control;
+  const Scene& scene = system.scene();
+  const bool progress = control.progress, continue_when_unstable = control.continue_when_unstable;
+  const int every = control.every;
+  fs::create_directories(dir / "frames");
+  if (!resumed) {
+    write_text_atomically(dir / "scene.json", scene.resolved.dump(2) + "\n");
+    // Probes follow the particle nearest their point at the start.
+    for (const auto& probe : scene.probes) {
+      const ParticleSet& p = system.particles();
+      ParticleId best = -1;
+      Real best_d = std::numeric_limits<Real>::infinity();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Real d = (p.position[i] - probe.point).squaredNorm();
+        if (d < best_d) best_d = d, best = p.id[i];
+      }
+      r.probe_id.push_back(best);
     }
-    probe_id.push_back(best);
   }
 
-  const bool write_vtp = format == "vtp" || format == "both";
-  const bool write_ply = format == "ply" || format == "both";
-  std::vector<std::pair<double, std::string>> pvd_entries;
-  std::ofstream stats(dir / "stats.csv");
-  stats << "step,time,dt,particles,kinetic_energy,elastic_energy,max_speed,broken_pairs,disks,pieces,emitted,drained,"
-           "ms_step,potential_energy,external_work,dissipated";
-  for (const auto& probe : scene.probes) stats << ',' << probe.name << "_x," << probe.name << "_y," << probe.name << "_z";
-  for (const auto& h : scene.handles) stats << ',' << h.name << "_fx," << h.name << "_fy," << h.name << "_fz";
-  for (const auto& c : scene.colliders) stats << ',' << c.name << "_fx," << c.name << "_fy," << c.name << "_fz";
-  stats << '\n';
+  const bool write_vtp = control.format == "vtp" || control.format == "both";
+  const bool write_ply = control.format == "ply" || control.format == "both";
+  const auto mode = resumed ? std::ios::app : std::ios::trunc;
+  std::ofstream stats(dir / "stats.csv", std::ios::out | mode);
+  if (!resumed) {
+    stats << "step,time,dt,particles,kinetic_energy,elastic_energy,max_speed,broken_pairs,disks,pieces,emitted,drained,"
+             "ms_step,potential_energy,external_work,dissipated";
+    for (const auto& probe : scene.probes)
+      stats << ',' << probe.name << "_x," << probe.name << "_y," << probe.name << "_z";
+    for (const auto& h : scene.handles) stats << ',' << h.name << "_fx," << h.name << "_fy," << h.name << "_fz";
+    for (const auto& c : scene.colliders) stats << ',' << c.name << "_fx," << c.name << "_fy," << c.name << "_fz";
+    stats << '\n';
+  }
   stats.precision(17);
 
   // tears.csv: one row per fracture disk once it has finished growing (DESIGN.md).
@@ -145,28 +199,29 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
   // breaks.csv: where each elastic pair broke (the midpoint of its segment), for crack
   // surfaces and their roughness.
   std::ofstream tears, breaks;
-  std::size_t breaks_written = 0;
   if (tearing) {
-    tears.open(dir / "tears.csv");
-    tears << "step,time,cx,cy,cz,ax,ay,az,radius,rigidity,source,pairs_touched,pairs_broken\n";
+    tears.open(dir / "tears.csv", std::ios::out | mode);
+    breaks.open(dir / "breaks.csv", std::ios::out | mode);
+    if (!resumed) {
+      tears << "step,time,cx,cy,cz,ax,ay,az,radius,rigidity,source,pairs_touched,pairs_broken\n";
+      breaks << "step,x,y,z,id_a,id_b,by_cut\n";
+    }
     tears.precision(17);
-    breaks.open(dir / "breaks.csv");
-    breaks << "step,x,y,z,id_a,id_b,by_cut\n";
     breaks.precision(17);
   }
   auto write_tears = [&]() {
     if (!tearing) return;
     const Real to_scene = 1 / system.sim_scale();
-    for (const TearRecord& r : tearing->take_finished()) {
-      const Vec3 c = r.disk.centre * to_scene;
-      tears << r.step << ',' << r.time << ',' << c.x() << ',' << c.y() << ',' << c.z() << ',' << r.disk.axis.x() << ','
-            << r.disk.axis.y() << ',' << r.disk.axis.z() << ',' << r.disk.radius * to_scene << ',' << r.disk.rigidity
-            << ',' << r.source << ',' << r.pairs_touched << ',' << r.pairs_broken << '\n';
+    for (const TearRecord& t : tearing->take_finished()) {
+      const Vec3 c = t.disk.centre * to_scene;
+      tears << t.step << ',' << t.time << ',' << c.x() << ',' << c.y() << ',' << c.z() << ',' << t.disk.axis.x() << ','
+            << t.disk.axis.y() << ',' << t.disk.axis.z() << ',' << t.disk.radius * to_scene << ',' << t.disk.rigidity
+            << ',' << t.source << ',' << t.pairs_touched << ',' << t.pairs_broken << '\n';
     }
     tears.flush();
     const auto& all = tearing->breaks();
-    for (; breaks_written < all.size(); ++breaks_written) {
-      const auto& b = all[breaks_written];
+    for (; r.breaks_written < all.size(); ++r.breaks_written) {
+      const auto& b = all[r.breaks_written];
       const Vec3 m = b.midpoint * to_scene;
       breaks << b.step << ',' << m.x() << ',' << m.y() << ',' << m.z() << ',' << b.a << ',' << b.b << ',' << b.by_cut
              << '\n';
@@ -174,20 +229,14 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     breaks.flush();
   };
 
-  std::vector<double> step_ms;
-  step_ms.reserve(steps);
-  double ms_since_row = 0;
-  long steps_since_row = 0;
-  int frame_index = 0;
+  r.step_ms.reserve(control.end_step);
   StatisticsMap extension_stats;
-
-  std::string status = "ok", diagnostic;
-  std::optional<RunGuard> guard;
+  std::optional<RunGuard> guard = resumed_guard;
   // Records the first instability; true when the run is to stop at it.
   auto unstable = [&](const std::string& what) {
-    if (status == "ok") {
-      status = "unstable";
-      diagnostic = what;
+    if (r.status == "ok") {
+      r.status = "unstable";
+      r.diagnostic = what;
       if (progress) std::cerr << "\n";
       std::cerr << "sph: unstable at " << what << (continue_when_unstable ? " (going on: --on-unstable continue)" : "")
                 << "\n";
@@ -211,9 +260,9 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     stats << system.step_count() << ',' << system.time() << ',' << system.dt() << ',' << p.size() << ','
           << kinetic_energy(p) << ',' << stat("elastic_energy") << ',' << max_speed(p) << ','
           << stat("broken_pairs") << ',' << stat("disks") << ',' << stat("pieces") << ',' << system.particles_emitted()
-          << ',' << system.particles_drained() << ',' << (steps_since_row ? ms_since_row / steps_since_row : 0.0)
+          << ',' << system.particles_drained() << ',' << (r.steps_since_row ? r.ms_since_row / r.steps_since_row : 0.0)
           << ',' << system.potential_energy() << ',' << system.external_work() << ',' << stat("dissipated");
-    for (ParticleId id : probe_id) {
+    for (ParticleId id : r.probe_id) {
       const auto it = std::find(p.id.begin(), p.id.end(), id);
       if (it == p.id.end()) {
         stats << ",nan,nan,nan";  // the probed particle was drained
@@ -228,39 +277,62 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     stats << '\n';
     stats.flush();
     write_tears();
-    ms_since_row = 0;
-    steps_since_row = 0;
+    r.ms_since_row = 0;
+    r.steps_since_row = 0;
     if (!energy_ok && unstable(energy_diagnostic)) return false;
 
     char name[32];
     const io::Frame frame = make_frame(system);
     if (write_vtp) {
-      std::snprintf(name, sizeof name, "frame_%06d.vtp", frame_index);
+      std::snprintf(name, sizeof name, "frame_%06d.vtp", r.frame_index);
       io::write_vtp((dir / "frames" / name).string(), frame);
-      pvd_entries.emplace_back(system.time(), std::string("frames/") + name);
+      r.pvd_entries.emplace_back(system.time(), std::string("frames/") + name);
     }
     if (write_ply) {
-      std::snprintf(name, sizeof name, "frame_%06d.ply", frame_index);
+      std::snprintf(name, sizeof name, "frame_%06d.ply", r.frame_index);
       io::write_ply((dir / "frames" / name).string(), frame);
-      if (!write_vtp) pvd_entries.emplace_back(system.time(), std::string("frames/") + name);
+      if (!write_vtp) r.pvd_entries.emplace_back(system.time(), std::string("frames/") + name);
     }
-    io::write_pvd((dir / "frames.pvd").string(), pvd_entries);
-    ++frame_index;
+    io::write_pvd((dir / "frames.pvd").string(), r.pvd_entries);
+    ++r.frame_index;
     return true;
   };
 
   const auto wall_start = std::chrono::steady_clock::now();
-  double guard_ms = 0;
-  bool go_on = write_output();
-  ProgressBar bar(steps, progress);
-  for (long s = 0; s < steps && go_on; ++s) {
+  const double wall_before = r.wall_s;  // a resumed run's wall time before the checkpoint
+  // The whole state, written then renamed, so a crash leaves the previous checkpoint whole.
+  auto write_checkpoint = [&]() {
+    const auto c0 = std::chrono::steady_clock::now();
+    ++r.checkpoints;
+    write_tears();  // a checkpoint between stats rows takes the finished disks' records
+    stats.flush();
+    r.stats_bytes = fs::file_size(dir / "stats.csv");
+    r.tears_bytes = tearing ? fs::file_size(dir / "tears.csv") : 0;
+    r.breaks_bytes = tearing ? fs::file_size(dir / "breaks.csv") : 0;
+    r.wall_s = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    r.has_guard = guard.has_value();
+    r.version = build_info().dump();
+    StateWriter w;
+    w.section("sph checkpoint");
+    w(kCheckpointVersion), w(r);
+    if (guard) guard->save_state(w);
+    system.save_state(w);
+    io::write_file_atomically((dir / kCheckpointFile).string(), w.data());
+    // (The file holds the time of the checkpoints before this one.)
+    r.checkpoint_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
+  };
+
+  bool go_on = resumed ? r.status == "ok" || continue_when_unstable : write_output();
+  const long first = system.step_count(), kill_after = kill_after_step();
+  ProgressBar bar(control.end_step, progress, first);
+  for (long s = first; s < control.end_step && go_on; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     system.step();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    step_ms.push_back(ms);
-    ms_since_row += ms;
-    ++steps_since_row;
-    const bool last = s + 1 == steps;
+    r.step_ms.push_back(ms);
+    r.ms_since_row += ms;
+    ++r.steps_since_row;
+    const bool last = s + 1 == control.end_step;
     // Every step, so the diagnostic names the step where the first bad value appeared; after
     // the first instability (with --on-unstable continue) only the frames go on.
     // Between stats rows the energy check leaves out the elastic energy (the extension's
@@ -268,16 +340,22 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
     // kinetic energy still shows within a step or two.
     std::string what;
     const auto g0 = std::chrono::steady_clock::now();
-    const bool bad = status == "ok" && !guard->check_step(system, &what);
-    guard_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
+    const bool bad = r.status == "ok" && !guard->check_step(system, &what);
+    r.guard_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
     if (bad && unstable(what)) break;
     if ((s + 1) % every == 0 || last) go_on = write_output();
+    if (go_on && control.checkpoint_every > 0 && ((s + 1) % control.checkpoint_every == 0 || last)) write_checkpoint();
     bar.update(s + 1);
+    if (s + 1 == kill_after) {
+      stats.flush();
+      std::raise(SIGKILL);
+    }
   }
   bar.finish();
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double wall_s =
+      wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
-  std::vector<double> sorted = step_ms;
+  std::vector<double> sorted = r.step_ms;
   std::sort(sorted.begin(), sorted.end());
   const double median_ms = sorted.empty() ? 0 : sorted[sorted.size() / 2];
   const ParticleSet& p = system.particles();
@@ -288,6 +366,8 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
   const double per_step = system.step_count() > 0 ? 1000.0 / system.step_count() : 0;
   char hash_hex[17];
   std::snprintf(hash_hex, sizeof hash_hex, "%016llx", static_cast<unsigned long long>(state_hash(p)));
+  if (extension_stats.empty())  // a resumed run that took no step
+    for (const auto& e : system.extensions()) e->add_statistics(system, extension_stats);
   auto stat = [&](const char* key) {
     const auto it = extension_stats.find(key);
     return it == extension_stats.end() ? 0.0 : it->second;
@@ -319,7 +399,7 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
         {"integrate", t.integrate * per_step},
         {"emit_drain", t.emit * per_step}}},
       {"state_hash", hash_hex},
-      {"status", status},
+      {"status", r.status},
   };
   if (tearing) {
     summary["crack_roughness"] = stat("crack_roughness");  // in kernel supports h
@@ -331,14 +411,114 @@ int run_system(System& system, const std::string& out_dir, long steps, int every
                                   {"pairs", crack.pairs},
                                   {"linearity", crack.linearity}};
   }
-  if (guard && guard->checks_energy()) summary["energy_excess"] = guard->worst_excess();
-  summary["guard_ms_per_step"] = system.step_count() > 0 ? guard_ms / system.step_count() : 0.0;  // (energy - budget) / margin, largest seen
-  if (status != "ok") summary["diagnostic"] = diagnostic;
+  if (guard && guard->checks_energy()) summary["energy_excess"] = guard->worst_excess();  // (energy - budget) / margin, largest seen
+  summary["guard_ms_per_step"] = system.step_count() > 0 ? r.guard_ms / system.step_count() : 0.0;
+  if (resumed) summary["resumed_from_step"] = first;
+  if (r.checkpoints > 0) {
+    summary["checkpoints"] = r.checkpoints;
+    summary["checkpoint_ms"] = r.checkpoint_ms / r.checkpoints;  // mean time to write one
+    summary["checkpoint_bytes"] = fs::file_size(dir / kCheckpointFile);
+  }
+  if (r.status != "ok") summary["diagnostic"] = r.diagnostic;
   write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
   std::printf("%s: %s, %zu particles, %ld steps, %.3f s simulated in %.2f s wall (%.3f ms/step median), output in %s\n",
-              scene.name.c_str(), status.c_str(), p.size(), system.step_count(), system.time(), wall_s, median_ms,
+              scene.name.c_str(), r.status.c_str(), p.size(), system.step_count(), system.time(), wall_s, median_ms,
               dir.string().c_str());
-  return status == "ok" ? kExitOk : kExitUnstable;
+  return r.status == "ok" ? kExitOk : kExitUnstable;
+}
+
+// Frame files (frame_NNNNNN.*) numbered `first` or later, and any file left under a
+// temporary name, removed: what a run wrote after its checkpoint.
+void remove_frames_from(const fs::path& frames, int first) {
+  if (!fs::is_directory(frames)) return;
+  for (const auto& entry : fs::directory_iterator(frames)) {
+    const std::string name = entry.path().filename().string();
+    const bool temporary = name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0;
+    int number = -1;
+    if (name.rfind("frame_", 0) == 0 && name.size() > 12) number = std::atoi(name.substr(6, 6).c_str());
+    if (temporary || number >= first) fs::remove(entry.path());
+  }
+}
+
+// A text file cut back to its first `bytes` (the rows written after a checkpoint go).
+void truncate_file(const fs::path& path, std::uint64_t bytes) {
+  if (!fs::exists(path)) throw InputError(path.string(), "missing (the checkpoint needs its first " +
+                                                             std::to_string(bytes) + " bytes)");
+  if (fs::file_size(path) < bytes)
+    throw InputError(path.string(), "shorter than at the checkpoint (" + std::to_string(bytes) + " bytes)");
+  fs::resize_file(path, bytes);
+}
+
+}  // namespace
+
+int run_system(System& system, const std::string& out_dir, const RunControl& control) {
+  RunnerState r;
+  r.control = control;
+  return run_loop(system, fs::path(out_dir), std::move(r), std::nullopt, false);
+}
+
+int resume_command(const std::string& run_dir, const ResumeOptions& o) {
+  std::unique_ptr<System> system;
+  RunnerState r;
+  std::optional<RunGuard> guard;
+  const fs::path dir(run_dir);
+  try {
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+    const fs::path file = dir / kCheckpointFile;
+    if (!fs::is_directory(dir)) throw InputError(run_dir, "no such run folder");
+    if (!fs::exists(file))
+      throw InputError(file.string(), "no checkpoint (start the run with --checkpoint-every N to make one)");
+    StateReader in(read_text(file), file.string());
+    in.section("sph checkpoint");
+    std::uint32_t version = 0;
+    in(version);
+    if (version != kCheckpointVersion)
+      throw InputError(file.string(), "checkpoint format " + std::to_string(version) + ", this build reads " +
+                                          std::to_string(kCheckpointVersion));
+    in(r);
+    if (r.version != build_info().dump())
+      std::cerr << "sph: warning: the checkpoint was written by another build; the resumed run may not have the "
+                   "same bits as an uninterrupted one\n";
+    const Scene scene = load_scene((dir / "scene.json").string(), default_material_registry());
+    system = build_system(scene);
+    if (r.has_guard) {
+      guard.emplace(*system, 0.0);
+      guard->load_state(in);
+    }
+    system->load_state(in);
+    if (!in.at_end()) throw InputError(file.string(), "damaged (bytes left after the state)");
+    const long at = system->step_count();
+    if (o.steps) r.control.end_step = *o.steps;
+    if (o.duration) r.control.end_step = static_cast<long>(std::ceil(*o.duration / system->dt() - 1e-9));
+    if (r.control.end_step < at)
+      throw InputError("--steps", "the checkpoint is at step " + std::to_string(at) + ", past step " +
+                                      std::to_string(r.control.end_step));
+    if (o.continue_when_unstable) r.control.continue_when_unstable = *o.continue_when_unstable;
+    r.control.progress = o.progress;
+    // What the run wrote after the checkpoint goes; frames.pvd lists the frames kept.
+    remove_frames_from(dir / "frames", r.frame_index);
+    truncate_file(dir / "stats.csv", r.stats_bytes);
+    if (fs::exists(dir / "tears.csv") || r.tears_bytes) truncate_file(dir / "tears.csv", r.tears_bytes);
+    if (fs::exists(dir / "breaks.csv") || r.breaks_bytes) truncate_file(dir / "breaks.csv", r.breaks_bytes);
+    fs::remove(dir / "summary.json");
+    io::write_pvd((dir / "frames.pvd").string(), r.pvd_entries);
+    if (o.progress) std::cerr << "sph: resuming " << scene.name << " at step " << at << " of " << r.control.end_step << "\n";
+  } catch (const InputError& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const StateError& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  try {
+    return run_loop(*system, dir, std::move(r), guard, true);
+  } catch (const std::exception& e) {
+    std::cerr << "sph: " << e.what() << "\n";
+    return kExitFailure;
+  }
 }
 
 int run_command(const std::string& scene_path, const std::vector<std::string>& sets, const RunOptions& o,
@@ -370,7 +550,8 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
     return kExitFailure;
   }
   try {
-    return run_system(*system, dir.string(), steps, every, format, o.progress, o.continue_when_unstable);
+    return run_system(*system, dir.string(),
+                      RunControl{steps, every, format, o.progress, o.continue_when_unstable, o.checkpoint_every});
   } catch (const std::exception& e) {
     std::cerr << "sph: " << e.what() << "\n";
     return kExitFailure;

@@ -1,4 +1,4 @@
-// `sph`: the command line of DESIGN.md (run, validate, diff, render, surface, --version).
+// `sph`: the command line of DESIGN.md (run, resume, validate, diff, render, surface, --version).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   std::string on_unstable = "stop";
   run_cmd->add_option("--on-unstable", on_unstable, "stop (default) or continue past the first instability (exit 3 either way)")
       ->check(CLI::IsMember({"stop", "continue"}));
+  run_cmd->add_option("--checkpoint-every", run.checkpoint_every,
+                      "write the whole state to DIR/checkpoint.bin every N steps and at the end (see `sph resume`)")
+      ->check(CLI::PositiveNumber);
   bool render_after = false, surface_after = false;
   run_cmd->add_flag("--render", render_after, "also draw every frame as a PNG beside it (as `sph render`)");
   run_cmd->add_flag("--surface", surface_after,
@@ -86,6 +89,24 @@ int main(int argc, char** argv) {
   add_surface_options(surface_cmd);
   surface_cmd->add_option("--format", surface.format, "obj or ply (default obj)");
   surface_cmd->add_flag("--quiet", quiet, "no progress line");
+
+  sph::ResumeOptions resume;
+  std::string resume_dir;
+  long resume_steps = -1;
+  double resume_duration = -1;
+  auto* resume_cmd = app.add_subcommand("resume", "continue a run from its last checkpoint (--checkpoint-every)");
+  resume_cmd->add_option("run_dir", resume_dir, "run folder (with checkpoint.bin)")->required();
+  auto* resume_steps_opt =
+      resume_cmd->add_option("--steps", resume_steps, "the run's total steps (default: as it was started)")
+          ->check(CLI::NonNegativeNumber);
+  auto* resume_duration_opt = resume_cmd->add_option("--duration", resume_duration, "the run's total simulated seconds")
+                                  ->excludes(resume_steps_opt)
+                                  ->check(CLI::NonNegativeNumber);
+  resume_cmd->add_option("--threads", resume.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+  std::string resume_on_unstable;
+  resume_cmd->add_option("--on-unstable", resume_on_unstable, "stop or continue (default: as the run was started)")
+      ->check(CLI::IsMember({"stop", "continue"}));
+  resume_cmd->add_flag("--quiet", quiet, "no progress bar");
 
   auto* validate_cmd = app.add_subcommand("validate", "check a scene, run nothing");
   validate_cmd->add_option("scene", scene, "scene file (JSON)")->required();
@@ -146,6 +167,13 @@ int main(int argc, char** argv) {
       render.surface = true;
     }
     return render_after ? sph::render::render_command(out_dir, render) : code;
+  }
+  if (*resume_cmd) {
+    if (resume_steps_opt->count()) resume.steps = resume_steps;
+    if (resume_duration_opt->count()) resume.duration = resume_duration;
+    if (!resume_on_unstable.empty()) resume.continue_when_unstable = resume_on_unstable == "continue";
+    resume.progress = !quiet;
+    return sph::resume_command(resume_dir, resume);
   }
   if (*validate_cmd) return sph::validate_command(scene, sets, max_particles);
   if (*diff_cmd) return sph::diff_command(run_a, run_b, tol);
