@@ -81,10 +81,11 @@ void Colliders::apply(ParticleSet& p, Real dt) const {
   }
 }
 
-Vec3 Colliders::load(const ParticleSet& p, std::size_t c, Real dt) const {
+Vec3 Colliders::load(const ParticleSet& p, std::size_t c, Real dt, std::int32_t material) const {
   Vec3 f = Vec3::Zero();  // serial, in particle order
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.flags[i] & (kFixed | kKinematic)) continue;
+    if (material >= 0 && p.material[i] != material) continue;
     f -= p.mass[i] * contact_acceleration(list[c], p.position[i], p.velocity_eval[i], dt);
   }
   return f;

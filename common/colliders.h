@@ -24,9 +24,9 @@ struct Colliders {
   void apply(ParticleSet& particles, Real dt) const;
   // The contact acceleration collider c gives a particle at x with velocity v (m/s).
   Vec3 contact_acceleration(const ColliderDesc& c, const Vec3& x, const Vec3& v, Real dt) const;
-  // The force (N) the particles exert on collider c in their present state: minus the sum
-  // of the contact forces it gives them.
-  Vec3 load(const ParticleSet& particles, std::size_t c, Real dt) const;
+  // The force (N) the particles (of `material` only, when >= 0) exert on collider c in their
+  // present state: minus the sum of the contact forces it gives them.
+  Vec3 load(const ParticleSet& particles, std::size_t c, Real dt, std::int32_t material = -1) const;
 };
 
 }  // namespace sph

@@ -76,8 +76,11 @@ class System {
   // The force (N) the rest of the system exerts on the particles of handle h (their own
   // weight excluded), from this step's accelerations: what a load cell in the handle reads.
   Vec3 handle_load(std::size_t h) const;
-  // The force (N) the particles exert on collider c in their present state.
-  Vec3 collider_load(std::size_t c) const { return colliders_.load(particles_, c, dt()); }
+  // The force (N) the particles (of `material` only, when >= 0) exert on collider c in their
+  // present state.
+  Vec3 collider_load(std::size_t c, std::int32_t material = -1) const {
+    return colliders_.load(particles_, c, dt(), material);
+  }
   // Work (J) the handles have done on the rest of the system so far.
   Real external_work() const { return external_work_; }
   // Gravitational potential energy (J): sum -m g . x, x in metres (uniform gravity only).
