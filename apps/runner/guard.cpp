@@ -111,7 +111,10 @@ bool RunGuard::within_energy_budget(const System& system, Real elastic_energy, s
 bool RunGuard::judge(const System& system, Real energy, Real free_mass, std::string* diagnostic) {
   if (!checks_energy_) return true;
   const Real allowed = budget(system), slack = margin(system, free_mass);
-  worst_excess_ = std::max(worst_excess_, (energy - allowed) / slack);
+  // A zero margin (no free particles and no energy scale: a scene without particles) would
+  // make the ratio 0 / 0, and summary.json's energy_excess null.
+  const Real excess = slack > 0 ? (energy - allowed) / slack : (energy - allowed > 0 ? INFINITY : 0);
+  worst_excess_ = std::max(worst_excess_, excess);
   if (!(energy - allowed > slack)) return true;
   const ParticleSet& p = system.particles();
   std::size_t fastest = 0;
