@@ -3,13 +3,21 @@ include(GoogleTest)
 # long live in tests/<folder>/long/, a second executable labelled `long` that `make test`
 # leaves out (`make test-all` runs it).
 # One label per executable (gtest_discover_tests cannot pass a list): the folder, or `long`.
+# An optional `TIMEOUT seconds` after the libraries sets each test's ctest TIMEOUT (the hang
+# guard of suites that drive `sph run`).
 function(sph_add_test_executable target label glob)
+  cmake_parse_arguments(PARSE_ARGV 3 arg "" "TIMEOUT" "")
+  set(libraries ${arg_UNPARSED_ARGUMENTS})
+  set(timeout)
+  if(arg_TIMEOUT)
+    set(timeout TIMEOUT ${arg_TIMEOUT})
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${glob})
   if(NOT sources)
     return()
   endif()
   add_executable(${target} ${sources})
-  target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest_main sph_build_flags)
+  target_link_libraries(${target} PRIVATE ${libraries} GTest::gtest_main sph_build_flags)
   target_compile_definitions(${target} PRIVATE SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(TARGET sph)
     target_compile_definitions(${target} PRIVATE SPH_BINARY="$<TARGET_FILE:sph>")
@@ -18,7 +26,7 @@ function(sph_add_test_executable target label glob)
   # Passive OpenMP waiting: ctest runs two tests at once on two cores, and spinning threads
   # of one test would starve the other (up to 100x slower steps).
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=passive)
+    PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=passive ${timeout})
 endfunction()
 
 function(sph_add_test_folder folder)
@@ -32,6 +40,9 @@ sph_add_test_folder(elastic sph_elastic sph_runner)
 sph_add_test_folder(fracture sph_fracture sph_runner)
 if(TARGET sph_runner)
   sph_add_test_folder(apps sph_runner)
+  # The numerical extremes suite (docs/stability.md): each case runs `sph run` and must end
+  # bounded (exit 0) or stopped by the guard (exit 3); a case past its TIMEOUT has hung.
+  sph_add_test_folder(extremes sph_runner TIMEOUT 300)
 endif()
 if(TARGET sph_render_offscreen)
   sph_add_test_folder(render sph_render_offscreen)
