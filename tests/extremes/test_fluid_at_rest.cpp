@@ -2,8 +2,8 @@
 // fluid_at_rest.json, started from its settled state. No spurious current, no creep, no slow
 // blow-up: its largest speed stays under 1e-3 sqrt(g H) and its kinetic energy under 1e-6 of
 // its potential energy above the floor, at every stats row (every 1000 steps). Here 20,000
-// steps (8 s; about 6 s of wall time on one core); the full 100,000 (25 s alone, over a
-// minute beside other tests) is long/test_fluid_at_rest_full.cpp, labelled long.
+// steps (8 s simulated; 6 s of wall time alone on one core); the full 100,000 (25 s alone,
+// over a minute beside other tests) is long/test_fluid_at_rest_full.cpp, labelled long.
 #include "extremes.h"
 
 namespace sph::test {
