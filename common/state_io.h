@@ -112,8 +112,15 @@ class StateReader {
       v.resize(size(sizeof(T)));
       bytes(v.data(), v.size() * sizeof(T));
     } else {
-      v.resize(size(1));
-      for (auto& x : v) (*this)(x);
+      // Element by element: a damaged count runs out of bytes (an error) before it can
+      // allocate more than the file holds.
+      const std::size_t n = size(1);
+      v.clear();
+      for (std::size_t k = 0; k < n; ++k) {
+        T x{};
+        (*this)(x);
+        v.push_back(std::move(x));
+      }
     }
   }
   template <class A, class B>
