@@ -39,6 +39,14 @@ std::string read_text(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+// Prints `sph: WHAT` on standard error and returns the exit code of the command-line
+// contract: 2 for bad input (a scene, a file, an option, a checkpoint), 1 for anything else.
+int report_error(const std::exception& e) {
+  std::cerr << "sph: " << e.what() << "\n";
+  const bool bad_input = dynamic_cast<const InputError*>(&e) || dynamic_cast<const StateError*>(&e);
+  return bad_input ? kExitBadInput : kExitFailure;
+}
+
 // FNV-1a over the bytes of the final state (ids, positions, velocities): a fingerprint for
 // golden records.
 std::uint64_t state_hash(const ParticleSet& p) {
@@ -503,21 +511,14 @@ int resume_command(const std::string& run_dir, const ResumeOptions& o) {
     fs::remove(dir / "summary.json");
     io::write_pvd((dir / "frames.pvd").string(), r.pvd_entries);
     if (o.progress) std::cerr << "sph: resuming " << scene.name << " at step " << at << " of " << r.control.end_step << "\n";
-  } catch (const InputError& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const StateError& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitFailure;
+    return report_error(e);
   }
   try {
     return run_loop(*system, dir, std::move(r), guard, true);
   } catch (const std::exception& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitFailure;
+    report_error(e);
+    return kExitFailure;  // the input was accepted: a failure while running
   }
 }
 
@@ -542,19 +543,15 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
     dir = o.out_dir.empty() ? fs::path("out") / scene.name : fs::path(o.out_dir);
     if (out_dir_used) *out_dir_used = dir.string();
     prepare_out_dir(dir, o.force);
-  } catch (const InputError& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitFailure;
+    return report_error(e);
   }
   try {
     return run_system(*system, dir.string(),
                       RunControl{steps, every, format, o.progress, o.continue_when_unstable, o.checkpoint_every});
   } catch (const std::exception& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitFailure;
+    report_error(e);
+    return kExitFailure;  // the input was accepted: a failure while running
   }
 }
 
@@ -565,12 +562,8 @@ int validate_command(const std::string& scene_path, const std::vector<std::strin
     const auto system = build_system(scene, BuildOptions{max_particles});
     std::printf("%s: valid, %zu particles\n", scene_path.c_str(), system->particles().size());
     return kExitOk;
-  } catch (const InputError& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitFailure;
+    return report_error(e);
   }
 }
 
@@ -579,12 +572,8 @@ int diff_command(const std::string& run_a, const std::string& run_b, double tol)
     const io::DiffResult r = io::diff_runs(run_a, run_b, tol);
     io::print_diff(std::cout, r, tol);
     return r.equal ? kExitOk : kExitDifferent;
-  } catch (const InputError& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "sph: " << e.what() << "\n";
-    return kExitFailure;
+    return report_error(e);
   }
 }
 
