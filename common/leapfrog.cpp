@@ -2,15 +2,18 @@
 
 namespace sph {
 
-void leapfrog_advance(ParticleSet& p, Real dt, Real sim_scale) {
+void leapfrog_advance(ParticleSet& p, Real dt, Real sim_scale, Real dt_prev) {
   const Index n = static_cast<Index>(p.size());
   const Real to_scene = dt / sim_scale;
+  const Real kick = 0.5 * (dt_prev + dt);  // = dt exactly when dt_prev = dt
 #pragma omp parallel for schedule(static)
   for (Index i = 0; i < n; ++i) {
     if (p.flags[i] & (kFixed | kKinematic)) continue;
     const Vec3& a = p.acceleration[i];
-    Vec3 v_half = (p.flags[i] & kNeedsStart) ? Vec3(p.velocity_eval[i] - a * (0.5 * dt)) : p.velocity[i];
-    v_half += a * dt;
+    // A new particle starts from v(t): v(t + dt/2) = v(t) + a dt/2.
+    const bool start = p.flags[i] & kNeedsStart;
+    Vec3 v_half = start ? Vec3(p.velocity_eval[i] - a * (0.5 * dt)) : p.velocity[i];
+    v_half += a * (start ? dt : kick);
     p.velocity[i] = v_half;
     p.velocity_eval[i] = v_half + a * (0.5 * dt);
     p.position[i] += v_half * to_scene;

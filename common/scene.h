@@ -33,6 +33,10 @@ struct SolverSettings {
   Real acceleration_limit = 0;           // m/s^2 cap on the SPH (pressure + viscosity) acceleration; 0 = none
   std::optional<PointGravity> point_gravity;
   std::uint64_t seed = 1;                // emitters' and jitter's random numbers
+  // Adaptive step (fluids/time_step.h): each step takes dt = min(dt, courant * dt_cfl).
+  bool adaptive_dt = false;              // dt_policy "adaptive" (else "fixed": always dt)
+  Real courant = 0.4;                    // C
+  Real dt_min = 0;                       // s: an adaptive step below it stops the run as unstable
 };
 
 // FLUIDS v.2 "wave pool": one wall of the domain oscillates sinusoidally.

@@ -240,6 +240,8 @@ Ptr solver_schema() {
   steps.min = 0;
   FieldSpec seed = typed("seed", FieldType::Integer, 1, "", "seed of the jitter and emitter random numbers");
   seed.min = 0;
+  FieldSpec courant = number("courant", 0.4, "", "C of the adaptive step: the fraction of the explicit stability limit taken");
+  courant.min = 0, courant.min_exclusive = true, courant.max = 1;
   return make({
       positive("dt", 0.001, "s", "time step"),
       typed("gravity", FieldType::Vec3, json::array({0, 0, -9.8}), "m/s^2", "uniform gravity"),
@@ -253,6 +255,11 @@ Ptr solver_schema() {
                    number("strength", nullptr, "m/s^2", "acceleration toward the centre")}),
              "FLUIDS-style central gravity")),
       seed,
+      choice("dt_policy", {"fixed", "adaptive"}, "fixed",
+             "fixed: every step takes dt; adaptive: min(dt, courant * the stable step of the present state)"),
+      courant,
+      opt(positive("dt_min", nullptr, "s",
+                   "an adaptive step below this stops the run as unstable (default dt / 1000)")),
   });
 }
 
@@ -492,6 +499,12 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     if (v.contains("point_gravity"))
       o.point_gravity = PointGravity{json_to_vec3(v["point_gravity"]["center"]), v["point_gravity"]["strength"].get<double>()};
     o.seed = v["seed"].get<std::uint64_t>();
+    o.adaptive_dt = v["dt_policy"].get<std::string>() == "adaptive";
+    o.courant = v["courant"].get<double>();
+    o.dt_min = v.contains("dt_min") ? v["dt_min"].get<double>() : o.dt / 1000;
+    if (o.dt_min > o.dt)
+      fail(file, "solver.dt_min", "expected at most solver.dt (" + std::to_string(o.dt) + " s), got " +
+                                      std::to_string(o.dt_min) + " s");
   }
 
   // domain

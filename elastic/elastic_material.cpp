@@ -71,4 +71,15 @@ MaterialInfo elastic_material_info(const std::string& name, const ElasticParams&
   return m;
 }
 
+Real ElasticParams::stable_dt(Real dx) const {
+  const Real c_p = p_wave_speed();
+  const Real c = std::sqrt(c_p * c_p + (in_pressure ? pressure_stiffness : 0));
+  const Real omega = 2 * c / dx, zeta = omega * damping_time / 2;
+  // The chain's damped limit with zeta taken once: measured on the jelly drop, the body runs
+  // up to 0.87 of it at nu <= 0.3 and 0.48 at nu = 0.45 (docs/stability.md). Kelvin-Voigt
+  // damps the chain's top mode less than a penalty damper on v_eval would (that bound,
+  // damped_leapfrog_limit, is 0.6 of this and would halve the step for nothing).
+  return 2 / omega * (std::sqrt(1 + zeta * zeta) - zeta);
+}
+
 }  // namespace sph

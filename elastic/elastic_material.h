@@ -24,7 +24,7 @@ struct ElasticParams {
   Real kernel_support = 1.5;
   bool kernel_correction = true;
   bool in_pressure = true;    // takes part in SPH pressure (contact with fluid and other bodies)
-  Real pressure_stiffness = 0;  // k_int of that pressure, m^2/s^2 (0: E / rho_0)
+  Real pressure_stiffness = 0;  // k_int of that pressure, m^2/s^2 (the scene's 0 is read as E / rho_0)
 
   // Lame parameters of Hooke's law sigma = lambda tr(eps) I + 2 mu eps.
   Real lame_lambda() const {
@@ -33,6 +33,11 @@ struct ElasticParams {
   Real lame_mu() const { return youngs_modulus / (2 * (1 + poisson_ratio)); }
   // P-wave speed c_p = sqrt(E (1 - nu) / ((1 + nu)(1 - 2 nu) rho)) (NOTES.md).
   Real p_wave_speed() const { return std::sqrt((lame_lambda() + 2 * lame_mu()) / density); }
+  // Explicit step limit at particle spacing dx (metres): (2 / w)(sqrt(1 + zeta^2) - zeta),
+  // the fastest mode of a chain, w = 2 c / dx with c = sqrt(c_p^2 + k_int), damped by
+  // Kelvin-Voigt at zeta = w t_d / 2 (docs/scene-format.md, "Choosing dt"). An estimate from
+  // above: the 3-D body's fastest modes sit higher, which the Courant number absorbs.
+  Real stable_dt(Real dx) const;
 };
 
 void register_elastic_kind(MaterialRegistry& registry);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "common/kernels.h"
@@ -79,6 +80,19 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   overstretched_.assign(n, 0);
   reference_pair_count_.resize(n);
   for (std::size_t s = 0; s < n; ++s) reference_pair_count_[s] = static_cast<std::uint16_t>(pair_count(static_cast<Index>(s)));
+  // Each material's explicit limit at the finest spacing among its particles: their body's
+  // lattice spacing, or without one the cube root of the rest volume.
+  std::vector<Real> finest(params_.size(), std::numeric_limits<Real>::infinity());
+  for (std::size_t s = 0; s < n; ++s) {
+    const Index i = particle_[s];
+    const Real dx = spacing_of.empty() ? std::cbrt(volume_[s]) : spacing_of[i] * scale;
+    finest[material_[s]] = std::min(finest[material_[s]], dx);
+  }
+  for (std::size_t m = 0; m < params_.size(); ++m) {
+    if (!params_[m] || !std::isfinite(finest[m])) continue;
+    const Real dt = params_[m]->stable_dt(finest[m]);
+    if (dt < stable_step_.dt) stable_step_ = StepLimit{dt, "elastic material " + system.materials()[m].name};
+  }
 }
 
 void ElasticSolid::compute_kernel_data() {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <algorithm>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -32,6 +33,8 @@ class ElasticSolid : public Extension {
   std::string name() const override { return "elastic"; }
   void update_state(System& system) override;
   void accumulate_forces(System& system) override;
+  // The smallest of the materials' limits at their particles' spacings (ElasticParams::stable_dt).
+  StepLimit stable_step(const System&) const override { return stable_step_; }
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
@@ -174,6 +177,7 @@ class ElasticSolid : public Extension {
   Real dissipated_ = 0;
   long svd_fallbacks_ = 0;
   bool any_hourglass_ = false;
+  StepLimit stable_step_;  // fixed by the reference state
 };
 
 }  // namespace sph

@@ -2,6 +2,7 @@
 // tearing subsystem plug in here; the fluid system knows nothing else about them.
 #pragma once
 
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -16,6 +17,13 @@ class System;
 // Per-frame numbers an extension reports (stats.csv columns, summary.json keys), e.g.
 // "elastic_energy", "broken_pairs", "disks", "pieces".
 using StatisticsMap = std::map<std::string, double>;
+
+// What limits the adaptive step: the largest stable step of the present state, before the
+// Courant number, and the criterion that sets it.
+struct StepLimit {
+  Real dt = std::numeric_limits<Real>::infinity();  // s
+  std::string what = "none";                        // e.g. "sound speed of water", "elastic material jelly"
+};
 
 // A named per-particle array an extension adds to the frames (1 or 3 components).
 struct ExtensionArray {
@@ -39,6 +47,10 @@ class Extension {
   // Step 5: add accelerations to particles().acceleration (after gravity and SPH forces,
   // before walls and colliders).
   virtual void accumulate_forces(System&) {}
+  // The largest stable step of this extension's forces in the present state, before the
+  // Courant number, and what sets it (the adaptive step, fluids/time_step.cpp); the default,
+  // an infinite step: no limit of its own.
+  virtual StepLimit stable_step(const System&) const { return {}; }
   // The particle arrays changed: old_to_new[i] is the new index of old particle i, or -1 if
   // it is gone (drains). It is a full permutation when the system renumbers particles into
   // cell order (every few steps, for memory locality): extensions must remap every particle

@@ -51,7 +51,8 @@ System::System(SystemSetup setup)
   // Number density (Solenthaler and Pajarola 2008) where particles of different rest
   // densities meet in the pressure sum, or solids take part in it: rho_i = m_i sum_j W_ij.
   // The mass-weighted sum would give a light particle next to heavy ones a false density.
-  std::vector<bool> present(materials_.size(), false);
+  std::vector<bool>& present = material_present_;
+  present.assign(materials_.size(), false);
   for (auto m : particles_.material) present[m] = true;
   for (const auto& e : scene_.emitters) present[scene_.material_index(e.material)] = true;
   Real pressure_rest_density = -1;
@@ -67,6 +68,7 @@ System::System(SystemSetup setup)
     if (!m.takes_part_in_pressure) all_in_pressure_ = false;
     if (m.viscosity != materials_.front().viscosity) uniform_viscosity_ = false;
   }
+  dt_ = dt_prev_ = allowed_dt_ = scene_.solver.dt;
   update_neighbourhoods(false);  // so the initial state (frame 0) has its densities and neighbours
   if (pressure_active_) compute_density_pressure();
 }
@@ -111,7 +113,8 @@ void System::reorder_particles() {
 void System::save_state(StateWriter& out) const {
   out.section("system");
   out(particles_), out(handle_of_), out(anchor_), out(emitter_accumulator_), out(rng_.state);
-  out(time_), out(steps_), out(emitted_), out(drained_), out(external_work_), out(exchanged_energy_);
+  out(time_), out(dt_), out(dt_prev_), out(allowed_dt_), out(last_limit_.dt), out(last_limit_.what);
+  out(steps_), out(emitted_), out(drained_), out(external_work_), out(exchanged_energy_);
   out(last_reorder_), out(times_);
   out(skin_lists_.built_at()), out(skin_lists_.rebuilds());
   out(extensions_.size());
@@ -124,7 +127,8 @@ void System::save_state(StateWriter& out) const {
 void System::load_state(StateReader& in) {
   in.section("system");
   in(particles_), in(handle_of_), in(anchor_), in(emitter_accumulator_), in(rng_.state);
-  in(time_), in(steps_), in(emitted_), in(drained_), in(external_work_), in(exchanged_energy_);
+  in(time_), in(dt_), in(dt_prev_), in(allowed_dt_), in(last_limit_.dt), in(last_limit_.what);
+  in(steps_), in(emitted_), in(drained_), in(external_work_), in(exchanged_energy_);
   in(last_reorder_), in(times_);
   std::vector<Vec3> built_at;
   long rebuilds = 0;
@@ -147,6 +151,10 @@ void System::add_extension(std::unique_ptr<Extension> extension) { extensions_.p
 
 void System::step() {
   const auto t0 = Clock::now();
+  if (scene_.solver.adaptive_dt) {
+    dt_prev_ = dt_;
+    dt_ = choose_dt();
+  }
   // 1. Neighbour lists, all particles (renumbered by cell at the first step and now and then),
   // when anything reads them.
   bool neighbours_needed = pressure_active_;
@@ -391,7 +399,7 @@ Real System::potential_energy() const {
 }
 
 void System::integrate() {
-  leapfrog_advance(particles_, dt(), sim_scale());
+  leapfrog_advance(particles_, dt_, sim_scale(), dt_prev_);
   // Handles and fixed particles: positions prescribed, velocity that of the path.
   const Real t_next = time_ + dt();
   const Index n = static_cast<Index>(particles_.size());

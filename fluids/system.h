@@ -4,7 +4,9 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "common/colliders.h"
@@ -43,7 +45,8 @@ class System {
 
   void add_extension(std::unique_ptr<Extension> extension);
 
-  // Advances one time step dt.
+  // Advances one time step: dt, or with the adaptive step (solver.dt_policy "adaptive")
+  // min(dt, courant * stable_step().dt), chosen at the start of the step.
   void step();
 
   ParticleSet& particles() { return particles_; }
@@ -58,7 +61,19 @@ class System {
   const SkinNeighbourLists& skin_lists() const { return skin_lists_; }
   const std::vector<std::unique_ptr<Extension>>& extensions() const { return extensions_; }
 
-  Real dt() const { return scene_.solver.dt; }
+  // The step being taken (inside step()) or last taken; before the first, the scene's dt.
+  Real dt() const { return dt_; }
+  // --- the adaptive step (fluids/time_step.cpp) ---
+  bool adaptive_dt() const { return scene_.solver.adaptive_dt; }
+  // The largest stable step of the present state (speeds, accelerations, materials, walls,
+  // colliders, extensions), before the Courant number.
+  StepLimit stable_step() const;
+  // The last step's limit, and the step it allowed (min(dt, courant * limit), before being
+  // cut short to land on the time limit): below solver.dt_min the run is unstable.
+  const StepLimit& last_limit() const { return last_limit_; }
+  Real allowed_dt() const { return allowed_dt_; }
+  // The adaptive step does not step past this time (s): a run of a given duration ends on it.
+  void set_time_limit(Real t) { time_limit_ = t; }
   Real time() const { return time_; }
   long step_count() const { return steps_; }
   Real sim_scale() const { return scene_.units.sim_scale; }
@@ -116,6 +131,7 @@ class System {
   static constexpr Real kImageBoundSlack = 1 + 1e-9;
   void uniform_fluid_density();  // (AVX2 builds)
   void uniform_fluid_forces();   // (AVX2 builds)
+  Real choose_dt();
   void integrate();
   void account_handle_work();
   void emit();
@@ -163,7 +179,12 @@ class System {
   // Skin of the neighbour candidates, as a fraction of h (measured: docs/performance.md).
   static constexpr Real kSkinFraction = 0.25;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)
+  std::vector<bool> material_present_;  // at the start or from an emitter
   Real time_ = 0;
+  Real dt_ = 0, dt_prev_ = 0;  // this (or the last) step and the one before
+  Real allowed_dt_ = 0;
+  StepLimit last_limit_;
+  Real time_limit_ = std::numeric_limits<Real>::infinity();
   long steps_ = 0;
   long emitted_ = 0, drained_ = 0;
   Real external_work_ = 0;

@@ -98,6 +98,16 @@ Real RunGuard::margin(const System& system, Real free_mass) const {
 Real RunGuard::margin(const System& system) const { return margin(system, sums(system, false).mass); }
 
 bool RunGuard::check_step(const System& system, std::string* diagnostic) {
+  // An adaptive step that has collapsed: the state is stiffening without bound (a blow-up
+  // the step chases) and the run would crawl on rather than end.
+  const SolverSettings& solver = system.scene().solver;
+  if (system.adaptive_dt() && system.allowed_dt() < solver.dt_min) {
+    char text[384];
+    std::snprintf(text, sizeof text, "step %ld: the adaptive step fell to %.4g s (limited by %s), below solver.dt_min = %.4g s",
+                  system.step_count(), system.allowed_dt(), system.last_limit().what.c_str(), solver.dt_min);
+    *diagnostic = text;
+    return false;
+  }
   const Sums s = sums(system, true);
   if (!std::isfinite(s.probe)) return state_is_finite(system, diagnostic);  // finds and names it
   return judge(system, s.energy, s.mass, diagnostic);

@@ -30,7 +30,7 @@ class RunGuard {
   static bool state_is_finite(const System& system, std::string* diagnostic);
   // The check after every step, in one pass over the particles: values finite, and the
   // energy without the elastic part (a lower bound, so it cannot stop a sound run) within
-  // the budget.
+  // the budget; with the adaptive step, the step not below solver.dt_min.
   bool check_step(const System& system, std::string* diagnostic);
   // False (and the diagnostic) when the energy has risen past the budget by more than the
   // margin; `elastic_energy` is the elastic extension's present energy (0 without one).

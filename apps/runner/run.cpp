@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <iostream>
 #include <csignal>
 #include <cstdlib>
@@ -64,12 +65,17 @@ std::uint64_t state_hash(const ParticleSet& p) {
 }
 
 
-long resolve_steps(const Scene& scene, const RunOptions& o) {
-  if (o.steps) return *o.steps;
-  const Real dt = scene.solver.dt;
-  if (o.duration) return static_cast<long>(std::ceil(*o.duration / dt - 1e-9));
-  if (scene.solver.steps) return *scene.solver.steps;
-  return static_cast<long>(std::ceil(*scene.solver.duration / dt - 1e-9));
+// Where a run ends: after a number of steps, or, with the adaptive step and a duration,
+// at that time (the steps it takes are not known in advance).
+struct RunEnd {
+  long steps = 0;
+  double time = 0;  // > 0: stop at this time
+};
+RunEnd resolve_end(const Scene& scene, std::optional<long> steps, std::optional<double> duration) {
+  if (!steps && !duration) steps = scene.solver.steps, duration = scene.solver.duration;
+  if (steps) return {*steps, 0.0};
+  if (scene.solver.adaptive_dt) return {std::numeric_limits<long>::max(), *duration};
+  return {static_cast<long>(std::ceil(*duration / scene.solver.dt - 1e-9)), 0.0};
 }
 
 // Prepares the output folder: created if absent, used if empty, refused if not unless force.
@@ -125,7 +131,7 @@ io::Frame make_frame(const System& s) {
 
 namespace {
 
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;  // 2: the adaptive step
 constexpr const char* kCheckpointFile = "checkpoint.bin";
 
 // What run_system keeps between steps besides the system: its outputs so far and its
@@ -146,12 +152,22 @@ struct RunnerState {
   std::vector<ParticleId> probe_id;
   bool has_guard = false;
   std::string version;  // build_info() of the binary that wrote the checkpoint
+  // The steps taken: the first, the smallest and the largest, and how many steps each
+  // criterion held the adaptive step below the scene's dt.
+  double dt_first = 0, dt_min = 0, dt_max = 0;
+  std::map<std::string, long> dt_limited_by;
 };
 template <class Archive>
 void state_fields(Archive& a, RunnerState& r) {
   a(r.control), a(r.frame_index), a(r.pvd_entries), a(r.stats_bytes), a(r.tears_bytes), a(r.breaks_bytes);
   a(r.breaks_written), a(r.status), a(r.diagnostic), a(r.step_ms), a(r.ms_since_row), a(r.guard_ms), a(r.wall_s);
   a(r.steps_since_row), a(r.checkpoints), a(r.checkpoint_ms), a(r.probe_id), a(r.has_guard), a(r.version);
+  a(r.dt_first), a(r.dt_min), a(r.dt_max), a(r.dt_limited_by);
+}
+
+// Whether a run that stops at a time has reached it (to rounding of the summed steps).
+bool reached(const System& system, double end_time) {
+  return end_time > 0 && system.time() >= end_time - 1e-9 * system.scene().solver.dt;
 }
 
 // A test hook: SPH_TEST_KILL_AFTER_STEP=N makes the process SIGKILL itself once step N and
@@ -237,7 +253,8 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
     breaks.flush();
   };
 
-  r.step_ms.reserve(control.end_step);
+  r.step_ms.reserve(control.end_time > 0 ? static_cast<std::size_t>(control.end_time / scene.solver.dt) + 1
+                                         : static_cast<std::size_t>(control.end_step));
   StatisticsMap extension_stats;
   std::optional<RunGuard> guard = resumed_guard;
   // Records the first instability; true when the run is to stop at it.
@@ -332,15 +349,22 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
 
   bool go_on = resumed ? r.status == "ok" || continue_when_unstable : write_output();
   const long first = system.step_count(), kill_after = kill_after_step();
-  ProgressBar bar(control.end_step, progress, first);
-  for (long s = first; s < control.end_step && go_on; ++s) {
+  const bool timed = control.end_time > 0;
+  if (timed) system.set_time_limit(control.end_time);
+  ProgressBar bar = timed ? ProgressBar::for_time(control.end_time, progress, system.time())
+                          : ProgressBar(control.end_step, progress, first);
+  for (long s = first; s < control.end_step && !reached(system, control.end_time) && go_on; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     system.step();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     r.step_ms.push_back(ms);
     r.ms_since_row += ms;
     ++r.steps_since_row;
-    const bool last = s + 1 == control.end_step;
+    const double dt = system.dt();
+    if (system.step_count() == 1) r.dt_first = r.dt_min = r.dt_max = dt;
+    r.dt_min = std::min(r.dt_min, dt), r.dt_max = std::max(r.dt_max, dt);
+    if (system.adaptive_dt() && system.allowed_dt() < scene.solver.dt) ++r.dt_limited_by[system.last_limit().what];
+    const bool last = s + 1 == control.end_step || reached(system, control.end_time);
     // Every step, so the diagnostic names the step where the first bad value appeared; after
     // the first instability (with --on-unstable continue) only the frames go on.
     // Between stats rows the energy check leaves out the elastic energy (the extension's
@@ -353,7 +377,8 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
     if (bad && unstable(what)) break;
     if ((s + 1) % every == 0 || last) go_on = write_output();
     if (go_on && control.checkpoint_every > 0 && ((s + 1) % control.checkpoint_every == 0 || last)) write_checkpoint();
-    bar.update(s + 1);
+    if (timed) bar.update_time(system.time(), s + 1);
+    else bar.update(s + 1);
     if (s + 1 == kill_after) {
       stats.flush();
       std::raise(SIGKILL);
@@ -385,9 +410,10 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
       {"version", build_info()},
       {"particles", counts},
       {"steps", system.step_count()},
-      {"dt", system.dt()},
-      {"dt_min", system.dt()},
-      {"dt_max", system.dt()},
+      {"dt", system.step_count() > 0 ? r.dt_first : system.dt()},  // the first step (the fixed one)
+      {"dt_min", system.step_count() > 0 ? r.dt_min : system.dt()},
+      {"dt_max", system.step_count() > 0 ? r.dt_max : system.dt()},
+      {"dt_policy", system.adaptive_dt() ? "adaptive" : "fixed"},
       {"sim_time", system.time()},
       {"wall_s", wall_s},
       {"ms_per_step", median_ms},
@@ -421,6 +447,7 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
   }
   if (guard && guard->checks_energy()) summary["energy_excess"] = guard->worst_excess();  // (energy - budget) / margin, largest seen
   summary["guard_ms_per_step"] = system.step_count() > 0 ? r.guard_ms / system.step_count() : 0.0;
+  if (system.adaptive_dt()) summary["dt_limited_by"] = r.dt_limited_by;  // steps each criterion cut below dt
   if (resumed) summary["resumed_from_step"] = first;
   if (r.checkpoints > 0) {
     summary["checkpoints"] = r.checkpoints;
@@ -496,8 +523,13 @@ int resume_command(const std::string& run_dir, const ResumeOptions& o) {
     system->load_state(in);
     if (!in.at_end()) throw InputError(file.string(), "damaged (bytes left after the state)");
     const long at = system->step_count();
-    if (o.steps) r.control.end_step = *o.steps;
-    if (o.duration) r.control.end_step = static_cast<long>(std::ceil(*o.duration / system->dt() - 1e-9));
+    if (o.steps || o.duration) {
+      const RunEnd end = resolve_end(scene, o.steps, o.duration);
+      r.control.end_step = end.steps, r.control.end_time = end.time;
+    }
+    if (r.control.end_time > 0 && r.control.end_time < system->time())
+      throw InputError("--duration", "the checkpoint is at t = " + std::to_string(system->time()) + " s, past " +
+                                         std::to_string(r.control.end_time) + " s");
     if (r.control.end_step < at)
       throw InputError("--steps", "the checkpoint is at step " + std::to_string(at) + ", past step " +
                                       std::to_string(r.control.end_step));
@@ -526,15 +558,15 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
                 std::string* out_dir_used) {
   std::unique_ptr<System> system;
   fs::path dir;
-  long steps = 0;
+  RunEnd end;
   int every = 0;
   std::string format;
   try {
     if (o.threads > 0) omp_set_num_threads(o.threads);
     const MaterialRegistry registry = default_material_registry();
     const Scene scene = load_scene(scene_path, registry, sets);
-    steps = resolve_steps(scene, o);
-    if (steps < 0) throw InputError("--steps", "must be >= 0");
+    end = resolve_end(scene, o.steps, o.duration);
+    if (end.steps < 0) throw InputError("--steps", "must be >= 0");
     every = o.every > 0 ? o.every : scene.output.every;
     format = o.format.empty() ? scene.output.format : o.format;
     if (format != "vtp" && format != "ply" && format != "both")
@@ -548,7 +580,8 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
   }
   try {
     return run_system(*system, dir.string(),
-                      RunControl{steps, every, format, o.progress, o.continue_when_unstable, o.checkpoint_every});
+                      RunControl{end.steps, end.time, every, format, o.progress, o.continue_when_unstable,
+                                 o.checkpoint_every});
   } catch (const std::exception& e) {
     report_error(e);
     return kExitFailure;  // the input was accepted: a failure while running

@@ -35,6 +35,7 @@ struct RunOptions {
 // How run_system steps and writes (resolved from the options and the scene).
 struct RunControl {
   long end_step = 0;     // the run stops after this step
+  double end_time = 0;   // > 0 (an adaptive step and a duration): the run stops at this time
   int every = 1;         // steps between stats rows and frames
   std::string format = "vtp";
   bool progress = true;
@@ -43,7 +44,7 @@ struct RunControl {
 };
 template <class Archive>
 void state_fields(Archive& a, RunControl& c) {
-  a(c.end_step), a(c.every), a(c.format), a(c.progress), a(c.continue_when_unstable), a(c.checkpoint_every);
+  a(c.end_step), a(c.end_time), a(c.every), a(c.format), a(c.progress), a(c.continue_when_unstable), a(c.checkpoint_every);
 }
 
 // Loads the scene (with --set overrides), validates, builds and runs it. Returns the exit

@@ -100,6 +100,31 @@ TEST(Checkpoint, KilledMixedRunResumesToTheSameBits) {
   expect_resume_equals_uninterrupted("scenes/elastic/jelly_in_pool.json", 200, 147, 60);
 }
 
+// The adaptive step (at 10 ms asked, the fluid's sound speed and the flow set each step): the
+// steps taken so far and the one before travel, so the resumed steps are the same.
+TEST(Checkpoint, KilledAdaptiveStepRunResumesToTheSameBits) {
+  expect_resume_equals_uninterrupted("scenes/elastic/jelly_in_pool.json", 200, 147, 60,
+                                     "--set 'solver.dt_policy=\"adaptive\"' --set solver.dt=0.01");
+}
+
+// An adaptive run of a given duration (its end is a time, not a step count) resumes to its
+// end time with the same bits.
+TEST(Checkpoint, KilledAdaptiveRunOfADurationResumesToItsEndTime) {
+  TempDir a("ckpt_time_a"), b("ckpt_time_b");
+  const std::string args = source_path("scenes/elastic/cantilever.json") +
+                           " --quiet --every 200 --checkpoint-every 1000 --set solver.dt=0.005 --set solver.duration=0.05"
+                           " --set 'solver.dt_policy=\"adaptive\"'";
+  ASSERT_EQ(run_sph("run " + args + " --out " + a.str()).exit_code, 0);
+  ASSERT_NE(run_killed_after(1500, "run " + args + " --out " + b.str()).exit_code, 0);
+  ASSERT_EQ(run_sph("resume " + b.str() + " --quiet").exit_code, 0);
+  EXPECT_TRUE(io::diff_runs(a.str(), b.str(), 0).equal);
+  EXPECT_EQ(stats_without_timing(a.path), stats_without_timing(b.path));
+  const auto summary = nlohmann::json::parse(read_text(b.path / "summary.json"));
+  EXPECT_DOUBLE_EQ(summary["sim_time"].get<double>(), 0.05);
+  EXPECT_EQ(summary["resumed_from_step"], 1000);
+  EXPECT_EQ(summary["state_hash"], nlohmann::json::parse(read_text(a.path / "summary.json"))["state_hash"]);
+}
+
 // A finished run with checkpoints can be taken further: the last checkpoint is at its end.
 TEST(Checkpoint, AFinishedRunIsExtended) {
   TempDir a("ckpt_long"), b("ckpt_ext");

@@ -39,7 +39,7 @@ struct Outcome {
     return summary.contains("energy_excess") && summary["energy_excess"].is_number() ? summary["energy_excess"].get<double>()
                                                                                     : NAN;
   }
-  double stat(const std::string& key) const { return summary.value(key, NAN); }
+  double stat(const std::string& key) const { return summary.value(key, double(NAN)); }  // (a float default would round)
   // The largest speed in any frame (m/s, sim_scale 1 in these scenes) and in stats.csv.
   double largest_speed() const {
     double v = 0;

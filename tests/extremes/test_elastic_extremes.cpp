@@ -2,8 +2,9 @@
 // rho = 1000, nu = 0.3, t_d = 0.5 ms, dropped 5 cm; dt = 0.2 ms): Young's modulus from 1e2 to
 // 1e9 Pa and Poisson ratio 0, 0.45, 0.499 at the scene's dt, and dt at 0.5, 1 and 2 times the
 // step limit. Which outcome each case must have follows from elastic_dt_limit (extremes.h):
-// at or past it, a guard stop; below 0.9 of the measured limit, bounded. (The adaptive step does not exist
-// yet: these cases run at the fixed dt only.)
+// at or past it, a guard stop; below 0.9 of the measured limit, bounded. With the adaptive
+// step every modulus and ratio is bounded, or, where its step would fall below solver.dt_min,
+// stops through the guard at the first step.
 #include <sstream>
 
 #include "extremes.h"
@@ -72,6 +73,46 @@ std::string decade_name(const ::testing::TestParamInfo<double>& info) {
 INSTANTIATE_TEST_SUITE_P(Extremes, YoungsModulus, ::testing::Values(1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9),
                          decade_name);
 
+// The adaptive step at the scene's dt: 0.4 of the limit where that is below 0.2 ms. Each case
+// runs 0.15 s (the fall and the impact) or, where that would take over 4000 steps, 4000
+// steps. Past E = 1e7 the Kelvin-Voigt damping (t_d = 0.5 ms) makes the material so stiff
+// in time (limit ~ 1 / (w^2 t_d)) that the step would fall below dt_min (dt / 1000): the guard
+// stops the run at step 1 and names the cause.
+void check_adaptive_jelly(const std::string& sets, double limit, double courant = 0.4) {
+  const double dt = std::min(kDt, courant * limit), dt_min = kDt / 1000;
+  const bool whole_fall = 0.15 / dt <= 4000;
+  const long steps = whole_fall ? std::lround(std::ceil(0.15 / dt - 1e-9)) : 4000;
+  std::printf("  adaptive: %g x limit %.3g s, dt %.3g s, %ld steps\n", courant, courant * limit, dt, steps);
+  const Outcome o = run_case(jelly(), sets + " --set 'solver.dt_policy=\"adaptive\"' --set solver.courant=" +
+                                          number(courant) + " --every 50 --threads 1 " +
+                                          (whole_fall ? std::string("--duration 0.15") : "--steps 4000"));
+  if (dt < dt_min) {
+    EXPECT_EQ(o.exit_code, 3) << o.log;
+    EXPECT_EQ(o.steps(), 1);
+    const std::string d = o.summary.value("diagnostic", "");
+    EXPECT_EQ(d.rfind("step 1: the adaptive step fell to", 0), 0u) << d;
+    EXPECT_NE(d.find("limited by elastic material jelly"), std::string::npos) << d;
+    std::printf("  guard stop: %s\n", d.c_str());
+    return;
+  }
+  expect_bounded(o, steps);
+  EXPECT_NEAR(o.stat("dt"), dt, 1e-12 * dt);  // the elastic limit (or the scene's dt) sets it
+  EXPECT_LT(o.energy_excess(), 0.01);
+  EXPECT_LT(o.largest_speed(), 1.5 * std::sqrt(2 * kG * kTop));
+  EXPECT_LE(o.largest_excursion(kLo, kHi), 0.0);
+}
+
+class YoungsModulusAdaptive : public ::testing::TestWithParam<double> {};
+
+TEST_P(YoungsModulusAdaptive, WithTheAdaptiveStepTheJellyStaysBoundedOrTheGuardNamesTheCollapsedStep) {
+  const double E = GetParam();
+  check_adaptive_jelly("--set materials.jelly.youngs_modulus=" + number(E),
+                       elastic_dt_limit(E, 0.3, kRho, kDx, kDamping, E / kRho));
+}
+
+INSTANTIATE_TEST_SUITE_P(Extremes, YoungsModulusAdaptive, ::testing::Values(1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9),
+                         decade_name);
+
 class PoissonRatio : public ::testing::TestWithParam<double> {};
 
 // c_p grows without bound as nu -> 0.5 (12.9 sqrt(E / rho) at 0.499): at the scene's dt,
@@ -87,6 +128,28 @@ std::string poisson_name(const ::testing::TestParamInfo<double>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Extremes, PoissonRatio, ::testing::Values(0.0, 0.45, 0.499), poisson_name);
+
+class PoissonRatioAdaptive : public ::testing::TestWithParam<double> {};
+
+TEST_P(PoissonRatioAdaptive, WithTheAdaptiveStepTheJellyStaysBounded) {
+  const double nu = GetParam();
+  check_adaptive_jelly("--set materials.jelly.poisson_ratio=" + number(nu),
+                       elastic_dt_limit(1e5, nu, kRho, kDx, kDamping, 1e5 / kRho));
+}
+
+INSTANTIATE_TEST_SUITE_P(Extremes, PoissonRatioAdaptive, ::testing::Values(0.0, 0.45), poisson_name);
+
+// nu = 0.499 with t_d = 0.5 ms is damped far past critical (zeta = 6.5 at the chain's top
+// mode), where the estimate overshoots the body's limit about threefold (measured: undamped
+// it runs at 0.7 of the estimate, damped it blows up at 0.35 and holds at 0.3). At the default
+// C = 0.4 the guard stops it; C = 0.25 holds (docs/stability.md).
+TEST(PoissonRatioAdaptive, PointFourNineNineNeedsASmallerCourantNumberAndTheGuardSaysSo) {
+  const double limit = elastic_dt_limit(1e5, 0.499, kRho, kDx, kDamping, 1e5 / kRho);
+  const Outcome o = run_case(jelly(), "--set materials.jelly.poisson_ratio=0.499 --set 'solver.dt_policy=\"adaptive\"' "
+                                      "--steps 4000 --every 50 --threads 1");
+  expect_guard_stop(o, 4000);
+  check_adaptive_jelly("--set materials.jelly.poisson_ratio=0.499", limit, 0.25);
+}
 
 // Nearly incompressible is not unstable as such: nu = 0.45 at 0.4 of its estimated limit (the
 // safety factor docs/scene-format.md advises) stays bounded through the impact (0.2 s).
