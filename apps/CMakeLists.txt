@@ -21,13 +21,19 @@ target_compile_definitions(sph_runner PRIVATE
   SPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   SPH_FLAGS="${SPH_FLAGS_STRING} ${CMAKE_CXX_FLAGS_RELEASE}" SPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
+# sph_study: the speed/accuracy trade study (`sph study`) and the beam theory it shares with
+# the cantilever tests.
+add_library(sph_study study/beam_theory.cpp study/study_cases.cpp study/trade_study.cpp)
+target_link_libraries(sph_study PUBLIC sph_runner PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+target_compile_definitions(sph_study PRIVATE SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The fuzzing build needs the runner alone (its material registry and build_system).
 if(SPH_FUZZ)
   return()
 endif()
 
 add_executable(sph sph/main.cpp)
-target_link_libraries(sph PRIVATE sph_runner sph_render_offscreen CLI11::CLI11 sph_build_flags)
+target_link_libraries(sph PRIVATE sph_runner sph_study sph_render_offscreen CLI11::CLI11 sph_build_flags)
 
 # sph_mesh: triangle surfaces (volume, components, closedness, OBJ and PLY); no OpenVDB.
 add_library(sph_mesh surface/mesh.cpp)

@@ -36,13 +36,15 @@ endfunction()
 
 sph_add_test_folder(common sph_common)
 sph_add_test_folder(fluids sph_fluids)
-sph_add_test_folder(elastic sph_elastic sph_runner)
+sph_add_test_folder(elastic sph_elastic sph_runner sph_study)
 sph_add_test_folder(fracture sph_fracture sph_runner)
 if(TARGET sph_runner)
   sph_add_test_folder(apps sph_runner)
   # The numerical extremes suite (docs/stability.md): each case runs `sph run` and must end
   # bounded (exit 0) or stopped by the guard (exit 3); a case past its TIMEOUT has hung.
   sph_add_test_folder(extremes sph_runner TIMEOUT 300)
+  # The speed/accuracy study's small configuration (sph study --small).
+  sph_add_test_folder(study sph_study)
 endif()
 if(TARGET sph_render_offscreen)
   sph_add_test_folder(render sph_render_offscreen)

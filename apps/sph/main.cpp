@@ -1,4 +1,4 @@
-// `sph`: the command line of DESIGN.md (run, resume, validate, diff, render, surface, --version).
+// `sph`: the command line of DESIGN.md (run, resume, validate, diff, render, surface, study, --version).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -6,6 +6,7 @@
 #include "render/render_run.h"
 #include "runner/run.h"
 #include "runner/version.h"
+#include "study/trade_study.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sph: SPH fluids and tearable soft bodies in one particle loop"};
@@ -121,6 +122,14 @@ int main(int argc, char** argv) {
   diff_cmd->add_option("run_b", run_b, "second run folder")->required();
   diff_cmd->add_option("--tol", tol, "absolute tolerance in scene units (default 0: bitwise)")->check(CLI::NonNegativeNumber);
 
+  sph::study::StudyOptions study;
+  auto* study_cmd = app.add_subcommand("study", "the speed/accuracy trade study (docs/speed-accuracy.md)");
+  study_cmd->add_flag("--small", study.small, "the small configuration the tests run (about a minute)");
+  study_cmd->add_option("--out", study.out_dir, "output folder (default out/study)");
+  study_cmd->add_option("--only", study.only, "run only the points whose 'experiment knob setting' matches this regex");
+  study_cmd->add_option("--threads", study.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+  study_cmd->add_flag("--quiet", quiet, "no progress lines");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -177,6 +186,10 @@ int main(int argc, char** argv) {
   }
   if (*validate_cmd) return sph::validate_command(scene, sets, max_particles);
   if (*diff_cmd) return sph::diff_command(run_a, run_b, tol);
+  if (*study_cmd) {
+    study.progress = !quiet;
+    return sph::study::study_command(study);
+  }
   std::cout << app.help() << "\n";
   return sph::kExitBadInput;
 }

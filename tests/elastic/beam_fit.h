@@ -1,37 +1,16 @@
 // The cantilever of scenes/elastic/cantilever.json and a fit of its tip motion.
 #pragma once
 
-#include <Eigen/Dense>
 #include <cmath>
 #include <vector>
 
 #include "elastic_helpers.h"
+#include "study/beam_theory.h"
 
 namespace sph::test {
 
-// z(t) - z(0) ~ a + b cos(2 pi f t) + c sin(2 pi f t): least squares in (a, b, c) for each f
-// of a fine grid, keeping the best. Released straight from rest, a linear beam swings about
-// its static deflection (-a) at its first bending frequency f (higher modes are small).
-struct ModeFit {
-  Real offset = 0, frequency = 0;
-};
-inline ModeFit fit_first_mode(const std::vector<Real>& t, const std::vector<Real>& w, Real f_lo, Real f_hi) {
-  ModeFit best;
-  Real best_residual = INFINITY;
-  for (int k = 0; k <= 2000; ++k) {
-    const Real f = f_lo + (f_hi - f_lo) * k / 2000.0, om = 2 * M_PI * f;
-    Eigen::MatrixXd M(t.size(), 3);
-    Eigen::VectorXd y(t.size());
-    for (std::size_t n = 0; n < t.size(); ++n) {
-      M(n, 0) = 1, M(n, 1) = std::cos(om * t[n]), M(n, 2) = std::sin(om * t[n]);
-      y(n) = w[n];
-    }
-    const Eigen::Vector3d c = (M.transpose() * M).ldlt().solve(M.transpose() * y);
-    const Real residual = (M * c - y).squaredNorm();
-    if (residual < best_residual) best_residual = residual, best = {c(0), f};
-  }
-  return best;
-}
+using study::fit_first_mode;
+using study::ModeFit;
 
 struct BeamResult {
   Real static_deflection = 0, expected_deflection = 0, frequency = 0, expected_frequency = 0;
@@ -77,12 +56,9 @@ inline BeamResult run_cantilever(int n) {
       r.largest_deflection = std::max(r.largest_deflection, -w.back());
     }
   }
-  // Euler-Bernoulli under its own weight q = rho g t^2, at x = L - s/2 (Timoshenko's shear
-  // term adds about 1% at L/t = 10; not included):
-  // w(x) = q x^2 (6 L^2 - 4 L x + x^2) / (24 E I), I = t^4 / 12; w(L) = 3 rho g L^4 / (2 E t^2).
-  const Real I = std::pow(t, 4) / 12, q = rho * g * t * t, x = L - s / 2;
-  r.expected_deflection = q * x * x * (6 * L * L - 4 * L * x + x * x) / (24 * E * I);
-  r.expected_frequency = 1.875 * 1.875 / (2 * M_PI * L * L) * std::sqrt(E * I / (rho * t * t));
+  // Euler-Bernoulli at the tip particle, x = L - s/2 (w(L) = 3 rho g L^4 / (2 E t^2)).
+  r.expected_deflection = study::euler_bernoulli_deflection(E, rho, g, t, L, L - s / 2);
+  r.expected_frequency = study::euler_bernoulli_first_frequency(E, rho, t, L);
   const ModeFit fit = fit_first_mode(time, w, 0.5 * r.expected_frequency, 1.5 * r.expected_frequency);
   r.static_deflection = -fit.offset;
   r.frequency = fit.frequency;
