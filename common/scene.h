@@ -37,6 +37,9 @@ struct SolverSettings {
   bool adaptive_dt = false;              // dt_policy "adaptive" (else "fixed": always dt)
   Real courant = 0.4;                    // C
   Real dt_min = 0;                       // s: an adaptive step below it stops the run as unstable
+  // Every lattice spacing (bodies, emitters), h and particle_radius were multiplied by this
+  // (already applied to the values here); quality presets set it.
+  Real spacing_scale = 1;
 };
 
 // FLUIDS v.2 "wave pool": one wall of the domain oscillates sinusoidally.

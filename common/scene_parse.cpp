@@ -9,6 +9,8 @@
 #include <set>
 #include <sstream>
 
+#include "common/quality.h"
+
 namespace sph {
 
 using nlohmann::json;
@@ -260,6 +262,8 @@ Ptr solver_schema() {
       courant,
       opt(positive("dt_min", nullptr, "s",
                    "an adaptive step below this stops the run as unstable (default dt / 1000)")),
+      positive("spacing_scale", 1.0, "",
+               "every body's and emitter's spacing, smoothing_radius and particle_radius times this (quality presets)"),
   });
 }
 
@@ -376,7 +380,10 @@ void check_support(const Scene& s, double spacing, const std::string& file, cons
 const Schema& scene_schema() {
   static const Schema s = [] {
     Schema t;
+    std::vector<std::string> levels;
+    for (const auto& l : quality_levels()) levels.push_back(l.name);
     t.field(opt(typed("name", FieldType::String, nullptr, "", "scene name (default: the file name without .json)")))
+        .field(opt(choice("quality", levels, nullptr, "a quality preset: spacing scale, step policy, elastic neighbour cap")))
         .field(opt(typed("description", FieldType::String, nullptr, "", "free text")))
         .field(nested("units", FieldType::Object, json::object(), units_schema(), "units"))
         .field(nested("solver", FieldType::Object, nullptr, solver_schema(), "solver settings"))
@@ -464,7 +471,15 @@ Shape parse_shape(const json& in, const std::string& file, const std::string& pa
 Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry& kinds) {
   const std::string base_dir =
       file.empty() ? fs::current_path().string() : fs::absolute(fs::path(file)).parent_path().string();
-  json r = scene_schema().validate(j, file, "");
+  // A quality preset fills the solver fields the scene leaves out (and, below, each
+  // material's); the choice itself is checked by the schema.
+  const QualityLevel* quality = nullptr;
+  json with_quality = j;
+  if (j.is_object() && j.contains("quality") && j["quality"].is_string()) {
+    quality = find_quality_level(j["quality"].get<std::string>());
+    if (quality && with_quality.contains("solver")) apply_quality_to_solver(*quality, with_quality["solver"]);
+  }
+  json r = scene_schema().validate(with_quality, file, "");
   Scene s;
   s.source_path = file;
 
@@ -502,6 +517,10 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     o.adaptive_dt = v["dt_policy"].get<std::string>() == "adaptive";
     o.courant = v["courant"].get<double>();
     o.dt_min = v.contains("dt_min") ? v["dt_min"].get<double>() : o.dt / 1000;
+    // The spacing scale (quality presets): h and the contact radius follow the lattice.
+    o.spacing_scale = v["spacing_scale"].get<double>();
+    o.smoothing_radius *= o.spacing_scale;
+    o.particle_radius *= o.spacing_scale;
     if (o.dt_min > o.dt)
       fail(file, "solver.dt_min", "expected at most solver.dt (" + std::to_string(o.dt) + " s), got " +
                                       std::to_string(o.dt_min) + " s");
@@ -572,6 +591,10 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
       }
       json params = m;
       params.erase("kind");
+      if (quality)
+        if (const json* defaults = kinds.quality_defaults(kind, quality->name))
+          for (auto d = defaults->begin(); d != defaults->end(); ++d)
+            if (!params.contains(d.key())) params[d.key()] = d.value();
       params = schema->validate(params, file, path);
       s.materials.push_back(MaterialDesc{it.key(), kind, params});
       json full = params;
@@ -616,7 +639,11 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
         if (!fs::is_regular_file(b.particle_file, ec))
           fail(file, fpath, "particle file not found: \"" + b.particle_file + "\"");
       }
-      b.spacing = v["spacing"].get<double>();
+      b.spacing = v["spacing"].get<double>() * s.solver.spacing_scale;
+      if (!b.shape && s.solver.spacing_scale != 1)
+        fail(file, "solver.spacing_scale",
+             "expected 1 with a particle-file body (" + path + ": its particles' positions are fixed), got " +
+                 std::to_string(s.solver.spacing_scale));
       check_support(s, b.spacing, file, json_path(path, "spacing"));
       b.jitter = v["jitter"].get<double>();
       b.velocity = json_to_vec3(v["velocity"]);
@@ -736,7 +763,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     e.spread = v["spread"].get<double>();
     e.rate = v["rate"].get<double>();
     e.speed = v["speed"].get<double>();
-    e.spacing = v["spacing"].get<double>();
+    e.spacing = v["spacing"].get<double>() * s.solver.spacing_scale;
     check_support(s, e.spacing, file, json_path(path, "spacing"));
     e.radius = v["radius"].get<double>();
     e.start = v["start"].get<double>();

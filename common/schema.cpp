@@ -193,6 +193,16 @@ void MaterialRegistry::add_preset(Preset preset) {
   presets_.push_back(std::move(preset));
 }
 
+void MaterialRegistry::add_quality_defaults(const std::string& kind, const std::string& level, nlohmann::json fields) {
+  if (!find(kind)) throw std::logic_error("add_quality_defaults: no kind '" + kind + "'");
+  quality_defaults_[{kind, level}] = std::move(fields);
+}
+
+const nlohmann::json* MaterialRegistry::quality_defaults(const std::string& kind, const std::string& level) const {
+  const auto it = quality_defaults_.find({kind, level});
+  return it == quality_defaults_.end() ? nullptr : &it->second;
+}
+
 const MaterialRegistry::Preset* MaterialRegistry::find_preset(const std::string& name) const {
   for (const auto& p : presets_)
     if (p.name == name) return &p;

@@ -74,9 +74,15 @@ class MaterialRegistry {
   const Preset* find_preset(const std::string& name) const;  // nullptr: none of that name
   const std::vector<Preset>& presets() const { return presets_; }
 
+  // What a scene's "quality" level (common/quality.h) means for a kind's own parameters:
+  // fields merged into each material of that kind that leaves them out.
+  void add_quality_defaults(const std::string& kind, const std::string& level, nlohmann::json fields);
+  const nlohmann::json* quality_defaults(const std::string& kind, const std::string& level) const;
+
  private:
   std::map<std::string, Schema> kinds_;
   std::vector<Preset> presets_;
+  std::map<std::pair<std::string, std::string>, nlohmann::json> quality_defaults_;
 };
 
 // --- helpers shared by the scene parser and the material kinds ---

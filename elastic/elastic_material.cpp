@@ -31,6 +31,12 @@ void register_elastic_kind(MaterialRegistry& registry) {
   s.field({.name = "pressure_stiffness", .type = FieldType::Number, .default_value = 0.0, .min = 0.0,
            .unit = "m^2/s^2", .description = "k_int of that SPH pressure (0: E / rho_0)"});
   registry.add("elastic", std::move(s));
+  // What the quality presets (common/quality.h) mean here: the nearest-N cap (the trade
+  // study, docs/speed-accuracy.md: at the default support of 1.5 spacings a lattice particle
+  // has 18 neighbours, so 20 and "all" agree there).
+  registry.add_quality_defaults("elastic", "interactive", {{"neighbours", 12}});
+  registry.add_quality_defaults("elastic", "balanced", {{"neighbours", 20}});
+  registry.add_quality_defaults("elastic", "accurate", {{"neighbours", "all"}});
 }
 
 ElasticParams elastic_params(const nlohmann::json& params, const std::string& where) {

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "common/quality.h"
 #include "common/scene_parse.h"
 #include "fracture/tearing.h"
 #include "runner/build.h"
@@ -24,15 +25,21 @@ json read_json(const std::string& path) {
   return json::parse(in);
 }
 
-// Every point steps adaptively at its Courant number, the scene's dt no cap.
-void apply_step_policy(json& j, Real courant) {
-  j["solver"]["dt_policy"] = "adaptive";
-  j["solver"]["courant"] = courant;
+// Every point steps adaptively, at its Courant number or its quality preset's, the scene's
+// dt no cap.
+void apply_step_policy(json& j, const Setting& s) {
+  if (s.quality.empty()) {
+    j["solver"]["dt_policy"] = "adaptive";
+    j["solver"]["courant"] = s.courant;
+  } else {
+    j["quality"] = s.quality;
+  }
   j["solver"]["dt"] = 0.01;
   j["solver"]["dt_min"] = 1e-9;
 }
 
 void apply_elastic_knobs(json& material, const Setting& s) {
+  if (!s.quality.empty()) return;  // the preset's cap
   if (s.neighbour_cap == 0) material["neighbours"] = "all";
   else if (s.neighbour_cap > 0) material["neighbours"] = s.neighbour_cap;
   if (s.kernel_support > 0) material["kernel_support"] = s.kernel_support;
@@ -86,7 +93,7 @@ Outcome run_cantilever(const std::string& source_dir, const Setting& s) {
   j["bodies"][0]["spacing"] = spacing;
   j["bodies"][0]["shape"]["min"] = {-3 * spacing, 0, 0};  // three layers in the clamp
   j["solver"]["smoothing_radius"] = std::max(0.02, 2.5 * spacing);
-  apply_step_policy(j, s.courant);
+  apply_step_policy(j, s);
   apply_elastic_knobs(j["materials"]["beam"], s);
   auto system = build(j, file);
   const json& beam = system->scene().materials[0].params;
@@ -97,7 +104,9 @@ Outcome run_cantilever(const std::string& source_dir, const Setting& s) {
   o.particles = static_cast<long>(system->particles().size());
   o.error_unit = "%";
   // The particle nearest the tip of the centre line, followed by id through renumbering.
-  const ParticleId tip = system->particles().id[nearest_particle(*system, Vec3(L - spacing / 2, t / 2, t / 2))];
+  const Index tip_index = nearest_particle(*system, Vec3(L, t / 2, t / 2));
+  const ParticleId tip = system->particles().id[tip_index];
+  const Real tip_x = system->particles().position[tip_index].x();
   auto tip_z = [&] {
     const auto& p = system->particles();
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -111,7 +120,7 @@ Outcome run_cantilever(const std::string& source_dir, const Setting& s) {
   });
   o.stable = bounded(*system, 20) && time.size() > 20;
   if (!o.stable) return o;
-  const Real expected = euler_bernoulli_deflection(E, rho, g, t, L, L - spacing / 2);
+  const Real expected = euler_bernoulli_deflection(E, rho, g, t, L, tip_x);
   const Real f_expected = euler_bernoulli_first_frequency(E, rho, t, L);
   const ModeFit fit = fit_first_mode(time, w, 0.5 * f_expected, 1.5 * f_expected);
   const Real deflection = -fit.offset;
@@ -134,13 +143,16 @@ Outcome run_dam_break(const std::string& source_dir, const Setting& s) {
   const std::string file = source_dir + "/scenes/validation/dam_break_martin_moyce.json";
   json j = read_json(file);
   const Real f = s.spacing_factor;
-  // Every length of the column's lattice scales; the thin channel keeps its 4 layers.
+  // Every length of the column's lattice scales; the thin channel keeps its 4 layers, also
+  // under a quality preset's spacing scale (4 spacings wide is part of the experiment).
+  const QualityLevel* level = s.quality.empty() ? nullptr : find_quality_level(s.quality);
+  const Real channel = f * (level ? level->spacing_scale : 1);
   j["bodies"][0]["spacing"] = j["bodies"][0]["spacing"].get<Real>() * f;
-  j["bodies"][0]["shape"]["max"][1] = j["bodies"][0]["shape"]["max"][1].get<Real>() * f;
-  j["domain"]["max"][1] = j["domain"]["max"][1].get<Real>() * f;
+  j["bodies"][0]["shape"]["max"][1] = j["bodies"][0]["shape"]["max"][1].get<Real>() * channel;
+  j["domain"]["max"][1] = j["domain"]["max"][1].get<Real>() * channel;
   j["solver"]["smoothing_radius"] = j["solver"]["smoothing_radius"].get<Real>() * f;
   j["solver"]["particle_radius"] = j["solver"]["particle_radius"].get<Real>() * f;
-  apply_step_policy(j, s.courant);
+  apply_step_policy(j, s);
   auto system = build(j, file);
   const Shape& column = *system->scene().bodies[0].shape;
   const Real a = column.max.x() - column.min.x();
@@ -194,7 +206,7 @@ Outcome run_fibre_sheet(const std::string& source_dir, const Setting& s) {
   sheet["fibres"]["direction"] = {std::cos(angle), 0, std::sin(angle)};
   sheet["fibres"]["penalty"] = 0;         // beta = 0 ...
   sheet["fibres"]["reference_rate"] = 0;  // ... whatever the rate: the fibres steer fully
-  apply_step_policy(j, s.courant);
+  apply_step_policy(j, s);
   apply_elastic_knobs(sheet, s);
   auto system = build(j, file);
 

@@ -17,6 +17,9 @@ struct Setting {
   Real courant = 0.4;       // C of the adaptive step (solver.dt_policy "adaptive")
   int neighbour_cap = -1;   // elastic nearest-N cap: -1 the scene's, 0 all within the support
   Real kernel_support = 0;  // elastic kernel support in spacings: 0 the scene's
+  // A quality preset (common/quality.h): when set, it alone chooses the spacing scale, the
+  // step policy and the elastic cap (the knobs above stay at their defaults).
+  std::string quality;
 };
 
 struct Outcome {

@@ -11,6 +11,7 @@
 #include <regex>
 
 #include "common/frame_io.h"
+#include "common/quality.h"
 #include "runner/version.h"
 
 namespace sph::study {
@@ -73,6 +74,14 @@ std::vector<StudyPoint> study_plan(bool small) {
     }
     for (Real c : {0.2, 0.8}) plan.push_back(point("fibre_sheet", "courant", courant_label(c), {1.0, c, -1, 0}));
   }
+  // The quality presets on each experiment at its scene's spacing (the preset scales it).
+  if (!small)
+    for (const char* experiment : {"cantilever", "dam_break", "fibre_sheet"})
+      for (const QualityLevel& level : quality_levels()) {
+        Setting s;
+        s.quality = level.name;
+        plan.push_back(point(experiment, "quality", level.name, s));
+      }
   return plan;
 }
 
@@ -114,6 +123,7 @@ nlohmann::json to_json(const StudyPoint& p) {
       {"courant", p.setting.courant},
       {"neighbour_cap", p.setting.neighbour_cap},
       {"kernel_support", p.setting.kernel_support},
+      {"quality", p.setting.quality},
       {"stable", o.stable},
       {"particles", o.particles},
       {"steps", o.steps},
