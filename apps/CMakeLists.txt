@@ -21,12 +21,6 @@ target_compile_definitions(sph_runner PRIVATE
   SPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   SPH_FLAGS="${SPH_FLAGS_STRING} ${CMAKE_CXX_FLAGS_RELEASE}" SPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
-# sph_study: the speed/accuracy trade study (`sph study`) and the beam theory it shares with
-# the cantilever tests.
-add_library(sph_study study/beam_theory.cpp study/study_cases.cpp study/trade_study.cpp)
-target_link_libraries(sph_study PUBLIC sph_runner PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
-target_compile_definitions(sph_study PRIVATE SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
 # The fuzzing build needs the runner alone (its material registry and build_system).
 if(SPH_FUZZ)
   return()
@@ -82,3 +76,9 @@ target_link_libraries(sph-view PRIVATE sph_runner sph_render OpenGL::GL GLUT::GL
 add_library(sph_plot plot/bitmap_font.cpp plot/canvas.cpp plot/pareto_front.cpp plot/axis.cpp plot/layout.cpp plot/scatter_plot.cpp)
 target_include_directories(sph_plot PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>)
 target_link_libraries(sph_plot PUBLIC sph_render PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+
+# sph_study: the speed/accuracy trade study (`sph study`: tables, JSON, a Pareto plot) and
+# the beam theory it shares with the cantilever tests.
+add_library(sph_study study/beam_theory.cpp study/study_cases.cpp study/trade_study.cpp)
+target_link_libraries(sph_study PUBLIC sph_runner PRIVATE sph_plot $<BUILD_INTERFACE:sph_build_flags>)
+target_compile_definitions(sph_study PRIVATE SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 
 #include "common/frame_io.h"
 #include "common/quality.h"
+#include "plot/scatter_plot.h"
 #include "runner/version.h"
 
 namespace sph::study {
@@ -159,6 +161,50 @@ std::string markdown_table(const std::vector<StudyPoint>& points) {
   return out;
 }
 
+// The error a point is plotted and ranked by: the dam break's against the finest run (the
+// numerical trade; its error against the experiment does not converge to 0), else its own.
+Real plotted_error(const StudyPoint& p) {
+  if (!p.outcome.stable) return NAN;
+  return p.experiment == "dam_break" ? p.error_vs_finest : p.outcome.error;
+}
+
+// Error against cost, one series per experiment with its Pareto front as a line. Points of
+// zero error (the finest dam break, the reference) cannot sit on the log axes.
+void write_pareto_plot(const std::vector<StudyPoint>& points, const fs::path& file) {
+  struct Style {
+    const char* experiment;
+    const char* label;
+    std::array<std::uint8_t, 3> colour;
+    plot::Series::Marker marker;
+  };
+  const Style styles[] = {
+      {"cantilever", "cantilever: deflection vs beam theory (%)", {200, 60, 40}, plot::Series::Marker::Circle},
+      {"dam_break", "dam break: front vs finest run (%)", {40, 90, 200}, plot::Series::Marker::Square},
+      {"fibre_sheet", "fibre sheet: crack vs fibres (degrees)", {40, 150, 60}, plot::Series::Marker::Triangle},
+  };
+  plot::ScatterPlot chart;
+  chart.title = "Speed/accuracy trade study (sph study)";
+  chart.x_label = "cost: ms of wall time per simulated second";
+  chart.y_label = "error";
+  for (const Style& style : styles) {
+    plot::Series cloud;
+    cloud.label = style.label, cloud.colour = style.colour, cloud.marker = style.marker;
+    for (const StudyPoint& p : points) {
+      const Real e = plotted_error(p);
+      if (p.experiment != style.experiment || !(e > 0)) continue;
+      cloud.x.push_back(p.outcome.ms_per_sim_second());
+      cloud.y.push_back(e);
+    }
+    if (cloud.x.empty()) continue;
+    plot::Series front;
+    front.colour = style.colour, front.line = true, front.markers = false;
+    for (std::size_t k : plot::pareto_front(cloud.x, cloud.y)) front.x.push_back(cloud.x[k]), front.y.push_back(cloud.y[k]);
+    chart.series.push_back(std::move(front));
+    chart.series.push_back(std::move(cloud));
+  }
+  if (!chart.series.empty()) plot::write_png(file.string(), chart);
+}
+
 }  // namespace
 
 int study_command(const StudyOptions& options) {
@@ -197,6 +243,7 @@ int study_command(const StudyOptions& options) {
   const std::string table = markdown_table(plan);
   io::write_file_atomically((dir / "study.json").string(), j.dump(2) + "\n");
   io::write_file_atomically((dir / "study.md").string(), table);
+  write_pareto_plot(plan, dir / "pareto.png");
   std::cout << table;
   std::printf("sph study: %zu points in %.0f s, output in %s\n", plan.size(), wall, dir.string().c_str());
   return 0;

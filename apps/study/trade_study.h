@@ -36,7 +36,8 @@ struct StudyOptions {
 // Runs the plan, fills each outcome (and the dam break's self-convergence errors).
 void run_study(std::vector<StudyPoint>& points, const std::string& source_dir, bool progress);
 
-// Writes out_dir/study.json, out_dir/study.md and out_dir/pareto.png; returns the exit code.
+// Writes out_dir/study.json, out_dir/study.md and out_dir/pareto.png (error against cost,
+// each experiment's Pareto front joined); returns the exit code.
 int study_command(const StudyOptions& options);
 
 }  // namespace sph::study
