@@ -462,6 +462,18 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
   return r.status == "ok" ? kExitOk : kExitUnstable;
 }
 
+// A fixed step past the explicit limit of the initial state (the limits of the adaptive
+// step at C = 1: fluids/time_step.cpp) will very likely blow up: say so before the run.
+void warn_if_past_step_limit(const System& system) {
+  if (system.adaptive_dt()) return;
+  const StepLimit limit = system.stable_step();
+  if (!(system.dt() > limit.dt)) return;
+  std::fprintf(stderr,
+               "sph: warning: solver.dt = %.4g s is past the estimated explicit limit %.4g s of the %s (%.3g times it): "
+               "the run will very likely go unstable; \"dt_policy\": \"adaptive\" chooses a stable step\n",
+               system.dt(), limit.dt, limit.what.c_str(), system.dt() / limit.dt);
+}
+
 // Frame files (frame_NNNNNN.*) numbered `first` or later, and any file left under a
 // temporary name, removed: what a run wrote after its checkpoint.
 void remove_frames_from(const fs::path& frames, int first) {
@@ -572,6 +584,7 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
     if (format != "vtp" && format != "ply" && format != "both")
       throw InputError("--format", "expected vtp, ply or both, got '" + format + "'");
     system = build_system(scene, BuildOptions{o.max_particles});
+    warn_if_past_step_limit(*system);
     dir = o.out_dir.empty() ? fs::path("out") / scene.name : fs::path(o.out_dir);
     if (out_dir_used) *out_dir_used = dir.string();
     prepare_out_dir(dir, o.force);
@@ -593,6 +606,7 @@ int validate_command(const std::string& scene_path, const std::vector<std::strin
     const MaterialRegistry registry = default_material_registry();
     const Scene scene = load_scene(scene_path, registry, sets);
     const auto system = build_system(scene, BuildOptions{max_particles});
+    warn_if_past_step_limit(*system);
     std::printf("%s: valid, %zu particles\n", scene_path.c_str(), system->particles().size());
     return kExitOk;
   } catch (const std::exception& e) {

@@ -26,7 +26,7 @@ double tip_z_at(const Csv& stats, double t) {
 }
 
 // scenes/elastic/cantilever.json: E = 2e7 Pa, nu = 0.3, rho = 1000, dx = 1/120 m, no damping,
-// not in pressure. Its explicit limit is dx / c_p = 50.7 us; at 5 ms a fixed step blows up
+// not in pressure. Its explicit limit is dx / c_p = 50.8 us; at 5 ms a fixed step blows up
 // at once, and the adaptive step takes 0.4 of the limit (20.3 us) and swings the beam as the
 // scene's own 16 us step does.
 TEST(AdaptiveStep, KeepsAStiffBeamStableWhereAFixedFiveMillisecondStepBlowsUp) {
@@ -34,6 +34,11 @@ TEST(AdaptiveStep, KeepsAStiffBeamStableWhereAFixedFiveMillisecondStepBlowsUp) {
   TempDir fixed5("beam_fixed5"), adaptive("beam_adaptive"), reference("beam_reference");
   const CommandResult blown = run_sph("run " + beam + " --set solver.dt=0.005 --out " + fixed5.str());
   EXPECT_EQ(blown.exit_code, 3) << blown.out;
+  // Warned before it ran: 5 ms is 98.4 times the beam's 50.8 us.
+  EXPECT_NE(blown.out.find("warning: solver.dt = 0.005 s is past the estimated explicit limit 5.079e-05 s of the elastic "
+                           "material beam (98.4 times it)"),
+            std::string::npos)
+      << blown.out;
   const CommandResult held = run_sph("run " + beam + " --set solver.dt=0.005" + kAdaptive + " --out " + adaptive.str());
   ASSERT_EQ(held.exit_code, 0) << held.out;
   ASSERT_EQ(run_sph("run " + beam + " --out " + reference.str()).exit_code, 0);
