@@ -40,6 +40,9 @@ struct SolverSettings {
   // Every lattice spacing (bodies, emitters), h and particle_radius were multiplied by this
   // (already applied to the values here); quality presets set it.
   Real spacing_scale = 1;
+  // Particles renumbered in spatial (cell) order now and then, for memory locality; results
+  // follow the particles by persistent id. Off: they keep their creation order.
+  bool spatial_sort = true;
 };
 
 // FLUIDS v.2 "wave pool": one wall of the domain oscillates sinusoidally.

@@ -262,6 +262,8 @@ Ptr solver_schema() {
       courant,
       opt(positive("dt_min", nullptr, "s",
                    "an adaptive step below this stops the run as unstable (default dt / 1000)")),
+      typed("spatial_sort", FieldType::Boolean, true, "",
+            "renumber particles in spatial order now and then (memory locality; results follow ids)"),
       positive("spacing_scale", 1.0, "",
                "every body's and emitter's spacing, smoothing_radius and particle_radius times this (quality presets)"),
   });
@@ -519,6 +521,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     o.dt_min = v.contains("dt_min") ? v["dt_min"].get<double>() : o.dt / 1000;
     // The spacing scale (quality presets): h and the contact radius follow the lattice.
     o.spacing_scale = v["spacing_scale"].get<double>();
+    o.spatial_sort = v["spatial_sort"].get<bool>();
     o.smoothing_radius *= o.spacing_scale;
     o.particle_radius *= o.spacing_scale;
     if (o.dt_min > o.dt)

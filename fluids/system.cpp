@@ -78,7 +78,7 @@ System::System(SystemSetup setup)
 // particles are renumbered in cell order first. Every step keeps the candidates within h.
 void System::update_neighbourhoods(bool may_reorder) {
   if (skin_lists_.needs_rebuild(particles_.position)) {
-    if (may_reorder && (last_reorder_ < 0 || steps_ - last_reorder_ >= kReorderEvery)) {
+    if (may_reorder && scene_.solver.spatial_sort && (last_reorder_ < 0 || steps_ - last_reorder_ >= kReorderEvery)) {
       reorder_particles();
       last_reorder_ = steps_;
     } else {

@@ -78,5 +78,21 @@ TEST(Determinism, EmitterSceneGivesEqualFramesFromRunToRunAndAcrossThreads) {
   EXPECT_EQ(run_sph("diff " + a.string() + " " + other.string()).exit_code, 4);
 }
 
+// Spatial sorting (solver.spatial_sort) renumbers particles; results follow them by id. The
+// elastic forces sum over pairs in their reference order, so a solid outside SPH pressure
+// (the fibrous block, which tears: its disks find pairs through the hash) is bitwise the same
+// either way. The SPH neighbour sums run in particle order, so renumbering changes their
+// rounding (1e-16 relative); a dam break's splash amplifies it, by about 10x per 100 steps:
+// after 100 steps every array is within 1e-6 (pressure, in Pa, the loosest).
+TEST(Determinism, SpatialSortingChangesNothingButTheFluidsRounding) {
+  TempDir dir("determinism_sort");
+  const std::string block = "scenes/tearing/fibrous_block.json", dam = "scenes/fluids/dam_break.json";
+  const std::string args = "--steps 100 --every 50", off = " --set solver.spatial_sort=false";
+  expect_bitwise_equal(run_into(dir, "block_sorted", block, 2, args), run_into(dir, "block_unsorted", block, 2, args + off));
+  const auto sorted = run_into(dir, "dam_sorted", dam, 2, args), unsorted = run_into(dir, "dam_unsorted", dam, 2, args + off);
+  const auto r = run_sph("diff " + sorted.string() + " " + unsorted.string() + " --tol 1e-6");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+}
+
 }  // namespace
 }  // namespace sph::test
