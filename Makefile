@@ -45,16 +45,16 @@ sanitize: deps
 	cmake --build build-asan -j$(JOBS)
 	$(SAN_ENV) ctest --test-dir build-asan --output-on-failure -j2 -LE long
 
-# The unit tests of the libraries (common, elastic, fracture; the fluid is tested through
+# The unit tests of the libraries (common, elastic, fracture, plot; the fluid is tested through
 # common and the apps) under the sanitizers, in
 # build-asan/: only their executables are built, and the physics validations that step a
 # scene thousands of times (SANITIZE_SKIP; seconds each in Release, many minutes under the
 # sanitizers) are left to the Release suite. What CI runs after `make test`.
-SANITIZE_LABELS ?= common|elastic|fracture
+SANITIZE_LABELS ?= common|elastic|fracture|plot
 SANITIZE_SKIP ?= Cantilever|Archimedes|DroppedJellyBlock|TearStyle|ABarHeldAtHalfTau|FibrePeel|PenaltyOneWithEqualStrengths|WeakBetweenFibres
 sanitize-unit: deps
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DSPH_SANITIZE=ON -DSPH_BUILD_BENCH=OFF $(CMAKE_FLAGS)
-	cmake --build build-asan -j$(JOBS) --target sph_tests_common sph_tests_elastic sph_tests_fracture
+	cmake --build build-asan -j$(JOBS) --target sph_tests_common sph_tests_elastic sph_tests_fracture sph_tests_plot
 	$(SAN_ENV) ctest --test-dir build-asan --output-on-failure -j2 -L '$(SANITIZE_LABELS)' -E '$(SANITIZE_SKIP)'
 
 # libFuzzer targets (clang) in build-fuzz/, FUZZ_SECONDS each (scripts/fuzz.sh).
