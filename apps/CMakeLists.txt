@@ -20,6 +20,8 @@ target_compile_definitions(sph_runner PRIVATE
   SPH_VERSION="${PROJECT_VERSION}" SPH_GIT_COMMIT="${SPH_GIT_COMMIT}"
   SPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   SPH_FLAGS="${SPH_FLAGS_STRING} ${CMAKE_CXX_FLAGS_RELEASE}" SPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+# `sph bench` builds its fixed cases from the scenes of this source tree unless --root names another.
+set_property(SOURCE runner/bench.cpp APPEND PROPERTY COMPILE_DEFINITIONS SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The fuzzing build needs the runner alone (its material registry and build_system).
 if(SPH_FUZZ)

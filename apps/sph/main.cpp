@@ -1,9 +1,10 @@
-// `sph`: the command line of DESIGN.md (run, resume, validate, diff, render, surface, --version).
+// `sph`: the command line of DESIGN.md (run, resume, validate, diff, render, surface, bench, --version).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
 
 #include "render/render_run.h"
+#include "runner/bench.h"
 #include "runner/run.h"
 #include "runner/version.h"
 
@@ -121,6 +122,18 @@ int main(int argc, char** argv) {
   diff_cmd->add_option("run_b", run_b, "second run folder")->required();
   diff_cmd->add_option("--tol", tol, "absolute tolerance in scene units (default 0: bitwise)")->check(CLI::NonNegativeNumber);
 
+  sph::BenchOptions bench;
+  long bench_steps = 0;
+  auto* bench_cmd = app.add_subcommand("bench", "time the fixed benchmark cases (docs/performance.md)");
+  bench_cmd->add_option("--json", bench.json_path, "also write the results to this JSON file");
+  bench_cmd->add_option("--cases", bench.cases, "run the cases whose names match this regular expression (see --list)");
+  bench_cmd->add_option("--threads", bench.threads, "comma-separated thread counts (default 1,2)");
+  auto* bench_steps_opt = bench_cmd->add_option("--steps", bench_steps, "timed steps of every case (default: each case's own)")
+                              ->check(CLI::Range(1L, 100000000L));
+  bench_cmd->add_flag("--quick", bench.quick, "few steps; without --cases, a light subset (for tests)");
+  bench_cmd->add_flag("--list", bench.list, "list the cases and run nothing");
+  bench_cmd->add_option("--root", bench.root, "source tree with the cases' scenes (default: the one sph was built from)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -174,6 +187,11 @@ int main(int argc, char** argv) {
     if (!resume_on_unstable.empty()) resume.continue_when_unstable = resume_on_unstable == "continue";
     resume.progress = !quiet;
     return sph::resume_command(resume_dir, resume);
+  }
+  if (*bench_cmd) {
+    if (bench_steps_opt->count()) bench.steps = bench_steps;
+    for (int a = 0; a < argc; ++a) bench.command_line += (a ? " " : "") + std::string(argv[a]);
+    return sph::bench_command(bench);
   }
   if (*validate_cmd) return sph::validate_command(scene, sets, max_particles);
   if (*diff_cmd) return sph::diff_command(run_a, run_b, tol);

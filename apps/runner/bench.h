@@ -1,0 +1,27 @@
+// `sph bench [--json FILE] [--cases REGEX] [--threads LIST] [--steps N] [--quick]`: the fixed
+// cases of runner/bench_cases.h, each at each thread count in a child process of its own;
+// ms per step (median and spread), ns per particle-step, the phases, peak memory per
+// particle and the speed-up over 1 thread, as a table and as JSON (docs/performance.md).
+#pragma once
+
+#include <optional>
+#include <string>
+
+namespace sph {
+
+struct BenchOptions {
+  std::string json_path;        // "" -> no JSON file
+  std::string cases;            // ECMAScript regex searched in the case names; "" -> the default set
+  std::string threads = "1,2";  // comma-separated thread counts, run in this order
+  std::optional<long> steps;    // timed steps of every case (default: each case's own)
+  bool quick = false;           // few steps; without --cases, the light subset
+  bool list = false;            // print the cases and run nothing
+  std::string root;             // source tree holding the scenes ("" -> the one this binary was built from)
+  std::string command_line;     // recorded in the JSON
+};
+
+// Returns the exit code of the command-line contract: 0, 1 (a case failed), 2 (bad input:
+// an option, a regex matching no case, a scene that does not load).
+int bench_command(const BenchOptions& options);
+
+}  // namespace sph

@@ -1,0 +1,194 @@
+#include "runner/bench_report.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "runner/version.h"
+
+namespace sph::bench {
+
+namespace {
+
+double ns_per_particle_step(const CaseRun& run) {
+  return run.particles > 0 ? run.step_ms.median * 1e6 / static_cast<double>(run.particles) : 0;
+}
+
+double bytes_per_particle(const CaseRun& run) {
+  return run.particles > 0 ? run.peak_bytes / static_cast<double>(run.particles) : 0;
+}
+
+// About three significant digits, never in exponent form; "-" for a phase that did not run.
+std::string ms_text(double ms, bool dash_for_zero = false) {
+  if (dash_for_zero && ms == 0) return "-";
+  char s[32];
+  if (ms >= 100)
+    std::snprintf(s, sizeof s, "%.0f", ms);
+  else if (ms >= 10)
+    std::snprintf(s, sizeof s, "%.1f", ms);
+  else if (ms >= 1)
+    std::snprintf(s, sizeof s, "%.2f", ms);
+  else
+    std::snprintf(s, sizeof s, "%.3f", ms);
+  return s;
+}
+
+// 1234567 -> "1,234,567".
+std::string count_text(double value) {
+  const std::string digits = std::to_string(static_cast<long long>(value + 0.5));
+  std::string text;
+  for (std::size_t k = 0; k < digits.size(); ++k) {
+    if (k > 0 && (digits.size() - k) % 3 == 0) text += ',';
+    text += digits[k];
+  }
+  return text;
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  in >> a >> b >> c;
+  char s[64];
+  std::snprintf(s, sizeof s, "%.2f %.2f %.2f", a, b, c);
+  return s;
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm t{};
+  gmtime_r(&now, &t);
+  char s[32];
+  std::strftime(s, sizeof s, "%Y-%m-%dT%H:%M:%SZ", &t);
+  return s;
+}
+
+}  // namespace
+
+const CaseRun& speedup_base(const CaseResult& r) {
+  const auto one = std::find_if(r.runs.begin(), r.runs.end(), [](const CaseRun& run) { return run.threads == 1; });
+  if (one != r.runs.end()) return *one;
+  return *std::min_element(r.runs.begin(), r.runs.end(),
+                           [](const CaseRun& a, const CaseRun& b) { return a.threads < b.threads; });
+}
+
+nlohmann::json machine_info() {
+  std::string cpu = "unknown";
+  long logical = 0;
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("processor", 0) == 0) ++logical;
+    if (cpu == "unknown" && line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) cpu = line.substr(line.find_first_not_of(' ', colon + 1));
+    }
+  }
+  if (logical == 0) logical = static_cast<long>(std::thread::hardware_concurrency());
+  const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  return {{"cpu", cpu},
+          {"logical_cpus", logical},
+          {"omp_wait_policy", wait_policy ? wait_policy : "(unset)"},
+          {"load_average", load_average()}};
+}
+
+std::string machine_line(const nlohmann::json& machine) {
+  const nlohmann::json build = build_info();
+  return machine["cpu"].get<std::string>() + ", " + std::to_string(machine["logical_cpus"].get<long>()) +
+         " logical CPUs, load " + machine["load_average"].get<std::string>() + ", OMP_WAIT_POLICY " +
+         machine["omp_wait_policy"].get<std::string>() + "; sph " + build["version"].get<std::string>() + " (commit " +
+         build["commit"].get<std::string>() + ", " + build["build_type"].get<std::string>() + ")";
+}
+
+std::string format_table(const std::vector<CaseResult>& results) {
+  const std::vector<std::string> header = {"case",     "particles", "threads", "ms/step", "p25-p75",   "min-max",
+                                           "ns/p-step", "hash",     "density", "state",   "topology",  "forces",
+                                           "integrate", "emit",     "B/particle", "speed-up"};
+  std::vector<std::vector<std::string>> rows;
+  for (const CaseResult& r : results) {
+    const CaseRun& base = speedup_base(r);
+    for (const CaseRun& run : r.runs) {
+      const StepSpread& s = run.step_ms;
+      const PhaseMs& p = run.phase_ms;
+      char speedup[32] = "-";
+      if (&run != &base && s.median > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", base.step_ms.median / s.median);
+      rows.push_back({r.bench_case->name, count_text(static_cast<double>(run.particles)), std::to_string(run.threads),
+                      ms_text(s.median), ms_text(s.p25) + "-" + ms_text(s.p75), ms_text(s.min) + "-" + ms_text(s.max),
+                      count_text(ns_per_particle_step(run)), ms_text(p.hash, true), ms_text(p.density, true),
+                      ms_text(p.state, true), ms_text(p.topology, true), ms_text(p.forces, true),
+                      ms_text(p.integrate, true), ms_text(p.emit, true), count_text(bytes_per_particle(run)), speedup});
+    }
+  }
+  std::vector<std::size_t> width(header.size());
+  for (std::size_t c = 0; c < header.size(); ++c) {
+    width[c] = header[c].size();
+    for (const auto& row : rows) width[c] = std::max(width[c], row[c].size());
+  }
+  std::ostringstream out;
+  auto line = [&](const std::vector<std::string>& cells) {
+    out << "|";
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      // Text left, numbers right, as they read best.
+      const std::string pad(width[c] - cells[c].size(), ' ');
+      out << ' ' << (c == 0 ? cells[c] + pad : pad + cells[c]) << " |";
+    }
+    out << "\n";
+  };
+  line(header);
+  out << "|";
+  for (std::size_t c = 0; c < header.size(); ++c)  // ":--" left-aligns the case names, "--:" the numbers right
+    out << (c == 0 ? ":" : "") << std::string(width[c] + 1, '-') << (c == 0 ? "" : ":") << "|";
+  out << "\n";
+  for (const auto& row : rows) line(row);
+  return out.str();
+}
+
+nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann::json& machine,
+                          const nlohmann::json& options) {
+  nlohmann::json cases = nlohmann::json::array();
+  for (const CaseResult& r : results) {
+    const BenchCase& c = *r.bench_case;
+    const CaseRun& base = speedup_base(r);
+    nlohmann::json runs = nlohmann::json::array();
+    for (const CaseRun& run : r.runs) {
+      const StepSpread& s = run.step_ms;
+      runs.push_back({{"threads", run.threads},
+                      {"ms_per_step", s.median},
+                      {"ms_per_step_mean", s.mean},
+                      {"spread_ms", {{"min", s.min}, {"p10", s.p10}, {"p25", s.p25}, {"p75", s.p75}, {"p90", s.p90},
+                                     {"max", s.max}}},
+                      {"ns_per_particle_step", ns_per_particle_step(run)},
+                      {"phase_ms_per_step", run.phase_ms},
+                      // The mean step less its phases: the step's own bookkeeping and timer reads.
+                      {"other_ms_per_step", s.mean - run.phase_ms.sum()},
+                      {"peak_bytes", run.peak_bytes},
+                      {"bytes_per_particle", bytes_per_particle(run)},
+                      {"resident_bytes", run.resident_bytes},
+                      {"resident_bytes_per_particle",
+                       run.particles > 0 ? run.resident_bytes / static_cast<double>(run.particles) : 0.0},
+                      {"build_s", run.build_s},
+                      {"load_average", run.load_average},
+                      {"speedup", s.median > 0 ? base.step_ms.median / s.median : 0.0}});
+    }
+    const CaseRun& first = r.runs.front();
+    nlohmann::json particles = {{"total", first.particles}};
+    for (const auto& [material, n] : first.particles_by_material) particles[material] = n;
+    cases.push_back({{"name", c.name},
+                     {"scene", c.scene},
+                     {"remove", c.remove},
+                     {"overrides", c.overrides},
+                     {"particles", particles},
+                     {"warmup_steps", first.warmup_steps},
+                     {"timed_steps", first.timed_steps},
+                     {"speedup_base_threads", base.threads},
+                     {"runs", runs}});
+  }
+  nlohmann::json end_machine = machine;
+  end_machine["load_average_end"] = load_average();
+  return {{"machine", end_machine}, {"version", build_info()}, {"date", utc_now()}, {"options", options}, {"cases", cases}};
+}
+
+}  // namespace sph::bench

@@ -1,0 +1,36 @@
+// What `sph bench` reports: the table on standard output and the JSON document of --json,
+// with the machine the figures were measured on.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "runner/bench_cases.h"
+#include "runner/bench_measure.h"
+
+namespace sph::bench {
+
+// One case's measurements, one per thread count in the order given.
+struct CaseResult {
+  const BenchCase* bench_case = nullptr;
+  std::vector<CaseRun> runs;
+};
+
+// The run the speed-ups are relative to: 1 thread if measured, else the fewest threads.
+const CaseRun& speedup_base(const CaseResult& r);
+
+// CPU model (/proc/cpuinfo), logical CPUs, OMP_WAIT_POLICY and the load average now.
+nlohmann::json machine_info();
+
+// One line for the top of the table: the machine and the build.
+std::string machine_line(const nlohmann::json& machine);
+
+// A Markdown table, one row per case and thread count, columns padded to line up.
+std::string format_table(const std::vector<CaseResult>& results);
+
+// The --json document: machine, build (as summary.json), date, options and every case.
+nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann::json& machine,
+                          const nlohmann::json& options);
+
+}  // namespace sph::bench
