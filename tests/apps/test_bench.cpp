@@ -1,0 +1,152 @@
+// `sph bench`: the JSON of a --quick run has every field docs/performance.md describes, and
+// its figures keep the invariants that hold whatever the machine's speed (no wall-clock
+// limits here): positive step times, ordered percentiles, ns per particle-step consistent with
+// ms per step, phases inside the step, and particle counts equal to what each case's scene
+// builds. Bad options exit 2.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_helpers.h"
+#include "runner/bench_cases.h"
+#include "runner/build.h"
+
+namespace sph::test {
+namespace {
+
+using nlohmann::json;
+
+// What a case's JSON says it ran, rebuilt here, gives the particle count it reports.
+long particles_built(const json& c) {
+  const bench::BenchCase rebuilt{.name = c["name"].get<std::string>(),
+                                 .scene = c["scene"].get<std::string>(),
+                                 .remove = c["remove"].get<std::vector<std::string>>(),
+                                 .overrides = c["overrides"].get<std::vector<std::string>>()};
+  return static_cast<long>(build_system(bench::load_case_scene(rebuilt, SPH_SOURCE_DIR))->particles().size());
+}
+
+TEST(Bench, QuickRunWritesTheTableAndAConsistentJson) {
+  TempDir dir("bench");
+  const std::string file = (dir.path / "bench.json").string();
+  const auto r = run_sph("bench --quick --threads 1,2 --json " + file);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(read_text(file));
+
+  for (const char* key : {"machine", "version", "date", "options", "cases"}) EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_FALSE(j["machine"]["cpu"].get<std::string>().empty());
+  EXPECT_GE(j["machine"]["logical_cpus"].get<long>(), 1);
+  for (const char* key : {"version", "commit", "compiler", "flags", "build_type"})  // as in summary.json
+    EXPECT_TRUE(j["version"].contains(key)) << key;
+  EXPECT_EQ(j["options"]["threads"], json::array({1, 2}));
+
+  // --quick without --cases runs the quick subset, in the order of the case list.
+  std::vector<std::string> expected_names;
+  for (const auto& c : bench::bench_cases())
+    if (c.in_quick) expected_names.push_back(c.name);
+  ASSERT_EQ(j["cases"].size(), expected_names.size());
+
+  for (std::size_t k = 0; k < expected_names.size(); ++k) {
+    const json& c = j["cases"][k];
+    const std::string name = c["name"].get<std::string>();
+    SCOPED_TRACE(name);
+    EXPECT_EQ(name, expected_names[k]);
+    const long n = c["particles"]["total"].get<long>();
+    EXPECT_EQ(n, particles_built(c));
+    long by_material = 0;
+    for (const auto& [key, value] : c["particles"].items())
+      if (key != "total") by_material += value.get<long>();
+    EXPECT_EQ(by_material, n);
+    EXPECT_EQ(c["warmup_steps"], bench::kQuickWarmupSteps);
+    EXPECT_EQ(c["timed_steps"], bench::kQuickTimedSteps);
+    EXPECT_EQ(c["speedup_base_threads"], 1);
+    // One row per case and thread count on standard output.
+    EXPECT_NE(r.out.find("| " + name + " "), std::string::npos);
+
+    ASSERT_EQ(c["runs"].size(), 2u);
+    double base_ms = 0;
+    for (std::size_t t = 0; t < 2; ++t) {
+      const json& run = c["runs"][t];
+      SCOPED_TRACE("threads " + std::to_string(t + 1));
+      EXPECT_EQ(run["threads"], static_cast<int>(t + 1));
+      const double ms = run["ms_per_step"].get<double>(), mean = run["ms_per_step_mean"].get<double>();
+      const json& s = run["spread_ms"];
+      EXPECT_GT(ms, 0);
+      const double ordered[] = {s["min"].get<double>(), s["p10"].get<double>(), s["p25"].get<double>(), ms,
+                                s["p75"].get<double>(), s["p90"].get<double>(), s["max"].get<double>()};
+      for (std::size_t q = 1; q < std::size(ordered); ++q) EXPECT_LE(ordered[q - 1], ordered[q]) << q;
+      EXPECT_GE(mean, s["min"].get<double>());
+      EXPECT_LE(mean, s["max"].get<double>());
+      EXPECT_NEAR(run["ns_per_particle_step"].get<double>(), ms * 1e6 / static_cast<double>(n), 1e-9 * ms * 1e6 / n);
+
+      // The phases are timed inside the step, so their means fit in the mean step (which the
+      // bench times around it).
+      double phases = 0;
+      for (const char* phase : {"hash", "density", "state", "topology", "forces", "integrate", "emit"}) {
+        const double p = run["phase_ms_per_step"][phase].get<double>();
+        EXPECT_GE(p, 0) << phase;
+        phases += p;
+      }
+      EXPECT_LE(phases, mean * (1 + 1e-3));
+      EXPECT_NEAR(run["other_ms_per_step"].get<double>(), mean - phases, 1e-9 * mean);
+
+      EXPECT_GT(run["peak_bytes"].get<double>(), 0);
+      const double peak = run["peak_bytes"].get<double>();
+      EXPECT_NEAR(run["bytes_per_particle"].get<double>(), peak / n, 1e-9 * peak);
+      EXPECT_LE(run["resident_bytes"].get<double>(), run["peak_bytes"].get<double>());
+      EXPECT_GE(run["build_s"].get<double>(), 0);
+      if (t == 0) base_ms = ms;
+      EXPECT_NEAR(run["speedup"].get<double>(), base_ms / ms, 1e-12 * base_ms / ms);
+    }
+  }
+  // Tearing on and off in the same run, and the off case without a tearing pass to time.
+  for (const auto& c : j["cases"]) {
+    if (c["name"] != "stylised_tear/24k/off") continue;
+    for (const auto& run : c["runs"]) EXPECT_LT(run["phase_ms_per_step"]["topology"].get<double>(), 0.01);
+  }
+}
+
+TEST(Bench, CasesAndStepsCanBeChosen) {
+  TempDir dir("bench_cases");
+  const std::string file = (dir.path / "b.json").string();
+  const auto r = run_sph("bench --quick --cases 'scaling/10k$' --threads 2 --steps 3 --json " + file);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(read_text(file));
+  ASSERT_EQ(j["cases"].size(), 1u);
+  EXPECT_EQ(j["cases"][0]["name"], "dam_break_scaling/10k");
+  EXPECT_EQ(j["cases"][0]["timed_steps"], 3);
+  EXPECT_EQ(j["cases"][0]["speedup_base_threads"], 2);  // no 1-thread run: relative to the fewest threads
+  ASSERT_EQ(j["cases"][0]["runs"].size(), 1u);
+  EXPECT_EQ(j["cases"][0]["runs"][0]["speedup"], 1.0);
+}
+
+TEST(Bench, BadOptionsExitTwoBeforeRunningAnything) {
+  TempDir dir("bench_bad");
+  const std::string file = (dir.path / "b.json").string();
+  const struct {
+    std::string args, message;
+  } cases[] = {
+      {"--cases no_such_case", "matches no case"},
+      {"--cases '('", "not a regular expression"},
+      {"--threads 1,x", "--threads"},
+      {"--threads 0", "--threads"},
+      {"--threads 1,,2", "--threads"},
+      {"--threads 2,2", "listed twice"},
+      {"--steps 0", "--steps"},
+      {"--json " + (dir.path / "missing" / "b.json").string(), "no such folder"},
+      {"--json " + dir.str(), "is a folder"},
+      {"--root " + dir.str(), "no scenes/ folder"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run_sph("bench --quick " + c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << c.args << "\n" << r.out;
+    EXPECT_EQ(r.out.find("sph bench ["), std::string::npos) << c.args << ": a case ran\n" << r.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(file));
+  const auto list = run_sph("bench --list");
+  EXPECT_EQ(list.exit_code, 0) << list.out;
+  for (const auto& c : bench::bench_cases()) EXPECT_NE(list.out.find(c.name), std::string::npos) << c.name;
+}
+
+}  // namespace
+}  // namespace sph::test
