@@ -48,7 +48,7 @@ std::vector<const bench::BenchCase*> select_cases(const BenchOptions& o) {
   std::vector<const bench::BenchCase*> chosen;
   if (o.cases.empty()) {
     for (const auto& c : bench::bench_cases())
-      if (o.quick ? c.in_quick : c.in_default) chosen.push_back(&c);
+      if (!o.quick || c.in_quick) chosen.push_back(&c);
     return chosen;
   }
   std::regex pattern;
@@ -77,8 +77,8 @@ void check_json_path(const std::string& path) {
 
 void list_cases() {
   for (const auto& c : bench::bench_cases())
-    std::printf("%-24s %9ld particles  %3ld + %3ld steps%s%s\n", c.name.c_str(), c.particles, c.warmup_steps,
-                c.timed_steps, c.in_default ? "" : "  (only with --cases)", c.in_quick ? "  (quick)" : "");
+    std::printf("%-24s %9ld particles  %3ld + %3ld steps%s\n", c.name.c_str(), c.particles, c.warmup_steps,
+                c.timed_steps, c.in_quick ? "  (quick)" : "");
 }
 
 // `line_open`: a progress line on standard error awaits its end (an error message starts a new line).

@@ -11,7 +11,7 @@ namespace sph {
 
 struct BenchOptions {
   std::string json_path;        // "" -> no JSON file
-  std::string cases;            // ECMAScript regex searched in the case names; "" -> the default set
+  std::string cases;            // ECMAScript regex searched in the case names; "" -> every case
   std::string threads = "1,2";  // comma-separated thread counts, run in this order
   std::optional<long> steps;    // timed steps of every case (default: each case's own)
   bool quick = false;           // few steps; without --cases, the light subset

@@ -17,7 +17,6 @@ struct BenchCase {
   long particles = 0;                  // what the scene must build (checked)
   long warmup_steps = 0;               // untimed steps first (past the start and the first reorder)
   long timed_steps = 0;                // default number of timed steps
-  bool in_default = true;              // run without --cases (false: only when --cases names it)
   bool in_quick = false;               // part of the --quick subset
 };
 
