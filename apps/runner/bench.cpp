@@ -109,7 +109,7 @@ int run_bench(const BenchOptions& o, bool& line_open) {
       line_open = true;
       const bench::CaseRun run = bench::measure_case(*c, root, t, warmup, timed);
       line_open = false;
-      std::fprintf(stderr, "%.3g ms/step (%.3g-%.3g), %.0f B/particle, load %.2f\n", run.step_ms.median, run.step_ms.min,
+      std::fprintf(stderr, "%.4g ms/step (%.4g-%.4g), %.0f B/particle, load %.2f\n", run.step_ms.median, run.step_ms.min,
                    run.step_ms.max, run.particles > 0 ? run.peak_bytes / static_cast<double>(run.particles) : 0.0,
                    run.load_average);
       result.runs.push_back(run);
