@@ -34,7 +34,7 @@ class ElasticSolid : public Extension {
   void update_state(System& system) override;
   void accumulate_forces(System& system) override;
   // The smallest of the materials' limits at their particles' spacings (ElasticParams::stable_dt).
-  StepLimit stable_step(const System&) const override { return stable_step_; }
+  const StepLimit& stable_step(const System&) const override { return stable_step_; }
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;

@@ -48,9 +48,13 @@ class Extension {
   // before walls and colliders).
   virtual void accumulate_forces(System&) {}
   // The largest stable step of this extension's forces in the present state, before the
-  // Courant number, and what sets it (the adaptive step, fluids/time_step.cpp); the default,
-  // an infinite step: no limit of its own.
-  virtual StepLimit stable_step(const System&) const { return {}; }
+  // Courant number, and what sets it (the adaptive step, fluids/time_step.cpp: called every
+  // step, so it returns a reference to a limit the extension keeps); the default, an
+  // infinite step: no limit of its own.
+  virtual const StepLimit& stable_step(const System&) const {
+    static const StepLimit none;
+    return none;
+  }
   // The particle arrays changed: old_to_new[i] is the new index of old particle i, or -1 if
   // it is gone (drains). It is a full permutation when the system renumbers particles into
   // cell order (every few steps, for memory locality): extensions must remap every particle

@@ -69,6 +69,11 @@ System::System(SystemSetup setup)
     if (m.viscosity != materials_.front().viscosity) uniform_viscosity_ = false;
   }
   dt_ = dt_prev_ = allowed_dt_ = scene_.solver.dt;
+  for (const auto& m : materials_) {
+    limit_names_.sound_speed.push_back("sound speed of " + m.name);
+    limit_names_.viscosity.push_back("viscosity of " + m.name);
+  }
+  for (const auto& c : scene_.colliders) limit_names_.collider.push_back("collider " + c.name);
   update_neighbourhoods(false);  // so the initial state (frame 0) has its densities and neighbours
   if (pressure_active_) compute_density_pressure();
 }

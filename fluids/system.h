@@ -132,6 +132,7 @@ class System {
   void uniform_fluid_density();  // (AVX2 builds)
   void uniform_fluid_forces();   // (AVX2 builds)
   Real choose_dt();
+  void find_stable_step(StepLimit& out) const;
   void integrate();
   void account_handle_work();
   void emit();
@@ -180,6 +181,11 @@ class System {
   static constexpr Real kSkinFraction = 0.25;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)
   std::vector<bool> material_present_;  // at the start or from an emitter
+  // The adaptive step's limits by name (StepLimit::what), built once.
+  struct LimitNames {
+    std::vector<std::string> sound_speed, viscosity, collider;  // per material, per collider
+    std::string acceleration = "acceleration", walls = "walls", none = "none";
+  } limit_names_;
   Real time_ = 0;
   Real dt_ = 0, dt_prev_ = 0;  // this (or the last) step and the one before
   Real allowed_dt_ = 0;
