@@ -22,9 +22,10 @@ double bytes_per_particle(const CaseRun& run) {
   return run.particles > 0 ? run.peak_bytes / static_cast<double>(run.particles) : 0;
 }
 
-// About three significant digits, never in exponent form; "-" for a phase that did not run.
+// About three significant digits, never in exponent form; "-" for a phase that did not run
+// (what it shows then, under 0.5 us, is the cost of reading the clock).
 std::string ms_text(double ms, bool dash_for_zero = false) {
-  if (dash_for_zero && ms == 0) return "-";
+  if (dash_for_zero && ms < 0.0005) return "-";
   char s[32];
   if (ms >= 100)
     std::snprintf(s, sizeof s, "%.0f", ms);
