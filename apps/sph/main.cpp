@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
 
   sph::study::StudyOptions study;
   auto* study_cmd = app.add_subcommand("study", "the speed/accuracy trade study (docs/speed-accuracy.md)");
-  study_cmd->add_flag("--small", study.small, "the small configuration the tests run (about a minute)");
+  study_cmd->add_flag("--small", study.small, "the small configuration the test suite runs (5 points, about 15 s)");
   study_cmd->add_option("--out", study.out_dir, "output folder (default out/study)");
   study_cmd->add_option("--only", study.only, "run only the points whose 'experiment knob setting' matches this regex");
   study_cmd->add_option("--threads", study.threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
