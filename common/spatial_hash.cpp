@@ -1,10 +1,9 @@
 // Uniform-grid spatial hash (counting sort) and the neighbour lists built from it.
 #include "common/spatial_hash.h"
 
+#include "common/neighbour_filter.h"
+
 #include <omp.h>
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
 
 #include <algorithm>
 #include <cmath>
@@ -139,45 +138,6 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool& too
 }
 }  // namespace
 
-namespace {
-#if defined(__AVX2__)
-// Left-packing permutations for a 4-lane mask m: the lanes whose bit is set, in ascending
-// order, moved to the front. kLeftPack: as 8 float lanes (pairs for doubles);
-// kLeftPackInts: the first 4 entries for 4 int32 lanes (_mm_permutevar_ps uses the low 2 bits).
-struct alignas(32) LeftPack : std::array<std::int32_t, 8> {};
-constexpr std::array<LeftPack, 16> make_left_pack(bool doubles) {
-  std::array<LeftPack, 16> table{};
-  for (int m = 0; m < 16; ++m) {
-    int out = 0;
-    for (int lane = 0; lane < 4; ++lane)
-      if (m & (1 << lane)) {
-        if (doubles) {
-          table[m][2 * out] = 2 * lane;
-          table[m][2 * out + 1] = 2 * lane + 1;
-        } else {
-          table[m][out] = lane;
-        }
-        ++out;
-      }
-  }
-  return table;
-}
-alignas(32) constexpr std::array<LeftPack, 16> kLeftPack = make_left_pack(true);
-alignas(32) constexpr std::array<LeftPack, 16> kLeftPackInts = make_left_pack(false);
-// Appends the lanes of (j4, d2) whose bit in `mask` is set to index[count..] and
-// d2s[count..], in lane order, and returns the new count. Always stores four lanes (the
-// buffers need three entries of slack): no branch on the outcome, which the neighbour tests
-// make close to a coin toss.
-inline std::size_t left_pack(__m128i j4, __m256d d2, int mask, Index* index, Real* d2s, std::size_t count) {
-  const __m256i pack = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack[mask].data()));
-  _mm256_storeu_pd(d2s + count, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(d2), pack)));
-  const __m128i pack_ints = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPackInts[mask].data()));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(index + count),
-                   _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(j4), pack_ints)));
-  return count + static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
-}
-#endif
-}  // namespace
 
 
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
@@ -203,6 +163,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   gz.resize(n);
   out.offset.resize(static_cast<std::size_t>(n) + 1);
   out.offset[0] = 0;
+  out.row_end.clear();  // compressed rows
   bool too_many = false;
   constexpr Index kChunk = 1024;
   const Index chunks = (n + kChunk - 1) / kChunk;
@@ -258,7 +219,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
             const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&order[s]));
             const int self = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(j4, vi)));
             const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ)) & ~self;
-            count = left_pack(j4, d2, mask, index, d2s, count);
+            count = neighbour_filter::left_pack(j4, d2, mask, index, d2s, count);
           }
 #endif
           for (; s < last; ++s) {
@@ -283,93 +244,54 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
 }
 
+std::size_t NeighbourList::entries() const {
+  if (row_end.empty()) return offset.empty() ? 0 : offset.back();
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < row_end.size(); ++i) total += row_end[i] - offset[i];
+  return total;
+}
+
+void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourList& out) {
+  if (candidates.offset.size() != static_cast<std::size_t>(n) + 1 || !candidates.row_end.empty() ||
+      candidates.index.size() != candidates.offset.back())
+    throw std::invalid_argument("filter_neighbour_list: the candidates are for another particle set");
+  out.offset.resize(static_cast<std::size_t>(n) + 1);
+  out.offset[n] = candidates.offset[n];
+  out.row_end.resize(n);
+  // (resize keeps the capacity: this allocates only when the candidates outgrow every
+  // earlier list)
+  out.index.resize(candidates.index.size());
+  out.distance.resize(candidates.index.size());
+}
+
 void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Vec3>& positions, Real radius,
                            NeighbourList& out) {
-  if (candidates.offset.size() != positions.size() + 1 || candidates.index.size() != candidates.offset.back())
-    throw std::invalid_argument("filter_neighbour_list: the candidates are for another particle set");
   const Index n = static_cast<Index>(positions.size());
+  prepare_filtered_rows(candidates, n, out);
   const Real radius2 = radius * radius;
-  static_assert(sizeof(Vec3) == 3 * sizeof(Real), "positions are read as packed x, y, z triples");
-  const Real* x = positions.empty() ? nullptr : positions.data()->data();  // x, y, z of particle j at 3j
-  out.offset.resize(static_cast<std::size_t>(n) + 1);
-  out.offset[0] = 0;
-  bool too_many = false;
-  constexpr Index kChunk = 1024;
-  const Index chunks = (n + kChunk - 1) / kChunk;
-  if (out.blocks_.size() < static_cast<std::size_t>(chunks)) out.blocks_.resize(chunks);
-
-#if defined(__AVX2__)
   // Positions padded to 4 doubles, the vector's data 32-byte aligned (std::vector<double>
   // storage is 16-byte aligned: 4 spare doubles let the start move up to the next 32 bytes).
   out.packed_.resize(4 * static_cast<std::size_t>(n) + 4);
   Real* packed = out.packed_.data();
   packed += (4 - (reinterpret_cast<std::uintptr_t>(packed) / sizeof(Real)) % 4) % 4;
-#endif
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  const Index chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel
   {
-#if defined(__AVX2__)
 #pragma omp for schedule(static)
-    for (Index j = 0; j < n; ++j)
-      _mm256_store_pd(packed + 4 * j, _mm256_set_pd(0, x[3 * j + 2], x[3 * j + 1], x[3 * j]));
-#endif
+    for (Index j = 0; j < n; ++j) {
+      const Vec3& x = positions[j];
+      packed[4 * j] = x.x(), packed[4 * j + 1] = x.y(), packed[4 * j + 2] = x.z(), packed[4 * j + 3] = 0;
+    }
+    // Each chunk fills its own part of the storage: any schedule gives the same list.
 #pragma omp for schedule(dynamic)
     for (Index chunk = 0; chunk < chunks; ++chunk) {
-      NeighbourList::Block& block = out.blocks_[chunk];
       const Index begin = chunk * kChunk, end = std::min<Index>(n, begin + kChunk);
-      // + 4: the vector path stores four lanes past the last kept entry.
-      const std::size_t capacity = candidates.offset[end] - candidates.offset[begin] + 4;
-      if (block.index.size() < capacity) {
-        block.index.resize(capacity);
-        block.distance.resize(capacity);
-      }
-      std::size_t used = 0;
-      for (Index i = begin; i < end; ++i) {
-        const Real xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
-        const Index* cj = candidates.index.data() + candidates.offset[i];
-        const std::uint32_t m = candidates.offset[i + 1] - candidates.offset[i];
-        Index* index = block.index.data() + used;
-        Real* d2s = block.distance.data() + used;
-        std::size_t count = 0;
-        std::uint32_t k = 0;
-        // d2 = ((dx^2 + dy^2) + dz^2) as in build_neighbour_list (Eigen's squaredNorm()).
-#if defined(__AVX2__)
-        const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
-        const __m256d vr2 = _mm256_set1_pd(radius2);
-        for (; k + 4 <= m; k += 4) {
-          const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(cj + k));
-          // One aligned load per candidate and a transpose (measured faster than vgatherdpd
-          // or scalar loads).
-          const __m256d r0 = _mm256_load_pd(packed + 4 * cj[k]), r1 = _mm256_load_pd(packed + 4 * cj[k + 1]);
-          const __m256d r2 = _mm256_load_pd(packed + 4 * cj[k + 2]), r3 = _mm256_load_pd(packed + 4 * cj[k + 3]);
-          const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-          const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-          const __m256d dx = _mm256_sub_pd(vx, _mm256_permute2f128_pd(t0, t2, 0x20));
-          const __m256d dy = _mm256_sub_pd(vy, _mm256_permute2f128_pd(t1, t3, 0x20));
-          const __m256d dz = _mm256_sub_pd(vz, _mm256_permute2f128_pd(t0, t2, 0x31));
-          const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                                           _mm256_mul_pd(dz, dz));
-          const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ));
-          count = left_pack(j4, d2, mask, index, d2s, count);
-        }
-#endif
-        for (; k < m; ++k) {
-          const Index j = cj[k];
-          const Real dx = xi - x[3 * j], dy = yi - x[3 * j + 1], dz = zi - x[3 * j + 2];
-          const Real d2 = dx * dx + dy * dy + dz * dz;
-          index[count] = j;
-          d2s[count] = d2;
-          count += static_cast<std::size_t>(d2 < radius2);
-        }
-        Eigen::Map<Eigen::ArrayXd> root(d2s, static_cast<Eigen::Index>(count));
-        root = root.sqrt();
-        used += count;
-        out.offset[i + 1] = static_cast<std::uint32_t>(used);
-      }
-      block.used = used;
-    }  // (implicit barrier)
-    concatenate_blocks(out, n, kChunk, too_many);
+      std::uint32_t cursor = candidates.offset[begin];
+      for (Index i = begin; i < end; ++i)
+        cursor = neighbour_filter::filter_row_into(candidates, packed, radius2, i, cursor, out);
+    }
   }
-  if (too_many) throw std::length_error("filter_neighbour_list: more than 2^32 neighbour entries");
 }
 
 namespace {

@@ -96,14 +96,26 @@ class SpatialHash {
   std::vector<int> particle_cell_;   // scratch: cell of each particle
 };
 
-// Neighbour lists within a radius, in compressed rows: the neighbours of i are
-// index[offset[i] .. offset[i+1]), in the hash's deterministic order, i itself excluded.
+// Neighbour lists within a radius: the neighbours of i are index[offset[i] .. end(i)), in
+// the hash's deterministic order, i itself excluded. A list from build_neighbour_list is
+// compressed (row i ends where row i + 1 starts: row_end is empty). A filtered list is
+// written straight into the candidates' storage, chunk by chunk: each chunk of
+// kFilterChunk particles starts where its candidates start and packs its rows one after
+// the other from there, so there is a gap only between chunks (no copy to close them), and
+// the layout does not depend on the thread count.
 struct NeighbourList {
-  std::vector<std::uint32_t> offset;
+  static constexpr Index kFilterChunk = 256;
+  std::vector<std::uint32_t> offset;   // n + 1 entries: row starts (and, compressed, the end)
+  std::vector<std::uint32_t> row_end;  // n entries for a filtered list, else empty
   std::vector<Index> index;
   std::vector<Real> distance;  // |x_i - x_j| in scene units, same layout as index
 
-  std::size_t count(Index i) const { return offset[i + 1] - offset[i]; }
+  // Row ends: ends()[i] is where row i stops.
+  const std::uint32_t* ends() const { return row_end.empty() ? offset.data() + 1 : row_end.data(); }
+  std::uint32_t end(Index i) const { return ends()[i]; }
+  std::size_t count(Index i) const { return end(i) - offset[i]; }
+  // Entries in all rows (for a filtered list not index.size(), which has the gaps).
+  std::size_t entries() const;
 
   // Scratch reused between builds (not part of the result): positions gathered into hash
   // order (one array per coordinate), and one buffer per chunk of consecutive particles for
@@ -131,10 +143,16 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
 
 // The entries of `candidates` (a list over the same particles) that are closer than `radius`
 // at `positions`, with their distances |x_i - x_j| (the same bits as build_neighbour_list),
-// each row in the candidates' order. Parallel like build_neighbour_list; the result does not
-// depend on the thread count. std::invalid_argument when the sizes disagree.
+// each row in the candidates' order and in place (see NeighbourList). Parallel like
+// build_neighbour_list; the result does not depend on the thread count.
+// std::invalid_argument when the sizes disagree.
 void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Vec3>& positions, Real radius,
                            NeighbourList& out);
+
+// Readies `out` to receive the filtered rows of `candidates` (a compressed list of n rows):
+// room for every candidate, and the row tables. std::invalid_argument when `candidates` is
+// not such a list.
+void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourList& out);
 
 // Verlet (skin) neighbour lists (Verlet 1967): at a rebuild, candidates within radius + skin
 // from the hash; every step, the candidates closer than radius. A pair's distance changes by

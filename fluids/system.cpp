@@ -91,7 +91,11 @@ void System::update_neighbourhoods(bool may_reorder) {
     }
     skin_lists_.rebuild(hash_, particles_.position);
   }
-  skin_lists_.neighbours(particles_.position, neighbours_);
+#if defined(__AVX2__)
+  // The vectorised density pass (compute_density_pressure) filters each row as it sums it.
+  filter_in_density_ = pressure_active_ && all_in_pressure_ && !number_density_;
+#endif
+  if (!filter_in_density_) skin_lists_.neighbours(particles_.position, neighbours_);
 }
 
 // The particles renumbered in the hash's cell order, so that neighbours are near each other
@@ -238,6 +242,7 @@ void System::density_pressure_pass() {
   const Poly6Kernel poly6 = poly6_;
   const bool number_density = number_density_;
   const std::uint32_t* offset = neighbours_.offset.data();
+  const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
   const Real* distance = neighbours_.distance.data();
   auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
@@ -249,7 +254,7 @@ void System::density_pressure_pass() {
     // with number_density, m_i sum_j W_poly6(r_ij) (each neighbour weighs m_i).
     auto weight = [&](Index j) { return number_density ? p.mass[i] : p.mass[j]; };
     Real rho = p.mass[i] * self_w;
-    for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+    for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
       const Index j = index[k];
       if (!in_pressure(j)) continue;
       const Real r = distance[k] * scale;
@@ -262,7 +267,7 @@ void System::density_pressure_pass() {
       const Real di = near[w].distance(xi);
       const Real r2_self = (xi - near[w].mirror(xi)).squaredNorm() * scale * scale;
       if (r2_self < h2) rho += p.mass[i] * poly6.value_r2(r2_self);
-      for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+      for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
         const Index j = index[k];
         if (!in_pressure(j)) continue;
         if (di + near[w].distance(p.position[j]) >= image_bound) continue;
@@ -302,6 +307,7 @@ void System::force_pass() {
   const SpikyKernel spiky = spiky_;
   const ViscosityKernel viscosity = viscosity_;
   const std::uint32_t* offset = neighbours_.offset.data();
+  const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
   const Real* distance = neighbours_.distance.data();
   auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
@@ -327,7 +333,7 @@ void System::force_pass() {
         a_sph += term * (p.mass[j] / (rhoi * p.density[j]));
       };
       // Ordinary neighbours: the list has their distance already.
-      for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+      for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
         const Index j = index[k];
         if (!in_pressure(j)) continue;
         const Real r = distance[k] * scale;
@@ -346,7 +352,7 @@ void System::force_pass() {
       for (int w = 0; w < walls; ++w) {
         const Real di = near[w].distance(xi);
         add_image(i, near[w].mirror(xi), near[w].mirror_velocity(vi));
-        for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
+        for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
           const Index j = index[k];
           if (!in_pressure(j)) continue;
           if (di + near[w].distance(p.position[j]) >= image_bound) continue;

@@ -180,6 +180,9 @@ class System {
   // Skin of the neighbour candidates, as a fraction of h (measured: docs/performance.md).
   static constexpr Real kSkinFraction = 0.25;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)
+  // This step's neighbours are left to the density pass to filter from the candidates
+  // (update_neighbourhoods sets it where that pass is the vectorised one).
+  bool filter_in_density_ = false;
   std::vector<bool> material_present_;  // at the start or from an emitter
   // The adaptive step's limits by name (StepLimit::what), built once.
   struct LimitNames {

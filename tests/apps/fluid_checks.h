@@ -26,7 +26,7 @@ inline std::vector<char> full_support(const System& s, std::size_t lattice_neigh
     if (nl.count(static_cast<Index>(i)) < lattice_neighbours) continue;
     Vec3 c = Vec3::Zero();
     Mat3 m = Mat3::Zero();
-    for (auto k = nl.offset[i]; k < nl.offset[i + 1]; ++k) {
+    for (auto k = nl.offset[i]; k < nl.end(static_cast<Index>(i)); ++k) {
       const Vec3 r = p.position[nl.index[k]] - p.position[i];
       c += r;
       m += r * r.transpose();

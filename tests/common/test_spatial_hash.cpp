@@ -334,11 +334,17 @@ std::vector<std::vector<Index>> brute_force_sets(const std::vector<Vec3>& x, Rea
 void expect_same_sets(const NeighbourList& list, const std::vector<Vec3>& x, Real radius) {
   const auto expected = brute_force_sets(x, radius);
   ASSERT_EQ(list.offset.size(), x.size() + 1);
-  ASSERT_EQ(list.index.size(), list.offset.back());
+  if (list.row_end.empty()) {  // compressed rows
+    ASSERT_EQ(list.index.size(), list.offset.back());
+  } else {  // rows in place: each within its slots
+    ASSERT_EQ(list.row_end.size(), x.size());
+    for (Index i = 0; i < static_cast<Index>(x.size()); ++i)
+      ASSERT_LE(list.end(i), list.offset[i + 1]) << "particle " << i;
+  }
   ASSERT_EQ(list.distance.size(), list.index.size());
   for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
-    std::vector<Index> got(list.index.begin() + list.offset[i], list.index.begin() + list.offset[i + 1]);
-    for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k)
+    std::vector<Index> got(list.index.begin() + list.offset[i], list.index.begin() + list.end(i));
+    for (std::uint32_t k = list.offset[i]; k < list.end(i); ++k)
       ASSERT_EQ(list.distance[k], (x[i] - x[list.index[k]]).norm()) << "particle " << i;
     std::sort(got.begin(), got.end());
     ASSERT_EQ(got, expected[i]) << "particle " << i;
@@ -401,7 +407,7 @@ TEST(SkinNeighbourLists, DisplacementPastTheCriterionTriggersARebuild) {
   s.rebuild(x0);
   NeighbourList list;
   s.lists.neighbours(x0, list);
-  EXPECT_EQ(list.index.size(), 0u);
+  EXPECT_EQ(list.entries(), 0u);
   EXPECT_EQ(s.lists.candidates().index.size(), 0u);
 
   // One particle alone may move by almost the skin: every pair's distance changes by less.
@@ -421,7 +427,7 @@ TEST(SkinNeighbourLists, DisplacementPastTheCriterionTriggersARebuild) {
   ASSERT_LT((x[0] - x[1]).norm(), radius);
   EXPECT_TRUE(s.lists.needs_rebuild(x));
   s.lists.neighbours(x, list);
-  EXPECT_EQ(list.index.size(), 0u);  // (what a missed rebuild would give)
+  EXPECT_EQ(list.entries(), 0u);  // (what a missed rebuild would give)
   s.rebuild(x);
   EXPECT_FALSE(s.lists.needs_rebuild(x));
   s.lists.neighbours(x, list);
@@ -478,19 +484,24 @@ TEST(SkinNeighbourLists, FilterSameWithOneAndTwoThreadsAndKeepsCandidateOrder) {
   }
   omp_set_num_threads(saved);
   EXPECT_EQ(lists[0].offset, lists[1].offset);
-  EXPECT_EQ(lists[0].index, lists[1].index);
-  EXPECT_EQ(lists[0].distance, lists[1].distance);
-  // Each row is the candidates' row with the entries at radius or beyond taken out.
+  EXPECT_EQ(lists[0].row_end, lists[1].row_end);
+  // Each row is the candidates' row with the entries at radius or beyond taken out, with
+  // the same bits whatever the thread count (the slots past a row's end are not compared).
   const NeighbourList& c = s.lists.candidates();
+  for (Index i = 0; i < static_cast<Index>(x.size()); ++i)
+    for (std::uint32_t k = lists[0].offset[i]; k < lists[0].end(i); ++k) {
+      ASSERT_EQ(lists[0].index[k], lists[1].index[k]);
+      ASSERT_EQ(lists[0].distance[k], lists[1].distance[k]);
+    }
   for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
     std::vector<Index> expected;
     for (std::uint32_t k = c.offset[i]; k < c.offset[i + 1]; ++k)
       if ((x[i] - x[c.index[k]]).squaredNorm() < radius * radius) expected.push_back(c.index[k]);
     const std::vector<Index> got(lists[0].index.begin() + lists[0].offset[i],
-                                 lists[0].index.begin() + lists[0].offset[i + 1]);
+                                 lists[0].index.begin() + lists[0].end(i));
     ASSERT_EQ(got, expected) << "particle " << i;
   }
-  EXPECT_GT(lists[0].index.size(), 20000u);
+  EXPECT_GT(lists[0].entries(), 20000u);
 }
 
 TEST(SkinNeighbourLists, FilterRejectsMismatchedInput) {

@@ -1,0 +1,122 @@
+// One row of a Verlet candidate list filtered to a radius: the kernel that
+// filter_neighbour_list runs for every particle, exposed so that a pass that reads the
+// neighbours right away (the fluid density pass) can filter each row just before it uses
+// it, while the candidates' positions are still in cache.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+#include "common/spatial_hash.h"
+#include "common/types.h"
+
+namespace sph::neighbour_filter {
+
+#if defined(__AVX2__)
+// Left-packing permutations for a 4-lane mask m: the lanes whose bit is set, in ascending
+// order, moved to the front. kLeftPack: as 8 float lanes (pairs for doubles);
+// kLeftPackInts: the first 4 entries for 4 int32 lanes (_mm_permutevar_ps uses the low 2 bits).
+struct alignas(32) LeftPack : std::array<std::int32_t, 8> {};
+constexpr std::array<LeftPack, 16> make_left_pack(bool doubles) {
+  std::array<LeftPack, 16> table{};
+  for (int m = 0; m < 16; ++m) {
+    int out = 0;
+    for (int lane = 0; lane < 4; ++lane)
+      if (m & (1 << lane)) {
+        if (doubles) {
+          table[m][2 * out] = 2 * lane;
+          table[m][2 * out + 1] = 2 * lane + 1;
+        } else {
+          table[m][out] = lane;
+        }
+        ++out;
+      }
+  }
+  return table;
+}
+alignas(32) inline constexpr std::array<LeftPack, 16> kLeftPack = make_left_pack(true);
+alignas(32) inline constexpr std::array<LeftPack, 16> kLeftPackInts = make_left_pack(false);
+
+// Appends the lanes of (j4, d2) whose bit in `mask` is set to index[count..] and
+// d2s[count..], in lane order, and returns the new count. Always stores four lanes (the
+// buffers need three entries of slack): no branch on the outcome, which the neighbour tests
+// make close to a coin toss.
+inline std::size_t left_pack(__m128i j4, __m256d d2, int mask, Index* index, Real* d2s, std::size_t count) {
+  const __m256i pack = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack[mask].data()));
+  _mm256_storeu_pd(d2s + count, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(d2), pack)));
+  const __m128i pack_ints = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPackInts[mask].data()));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(index + count),
+                   _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(j4), pack_ints)));
+  return count + static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+}
+#endif
+
+// The candidates cj[0 .. m) of the particle at (xi, yi, zi) that are closer than
+// sqrt(radius2), in their order, written to index[0 ..) with their distances |x_i - x_j| to
+// distance[0 ..); returns how many. `packed` holds x, y, z and one more value of particle j
+// at 4j (32-byte aligned; the fourth is not read). Writes only index[0 .. m) and
+// distance[0 .. m): the vector path stores four lanes at a time, but from a count that is at
+// most the candidates already read. So a row written at or before its candidates' start
+// never reaches the next row's candidates' start (see NeighbourList).
+// d2 = ((dx^2 + dy^2) + dz^2) as Eigen's squaredNorm() sums it, and the roots are correctly
+// rounded, so the distances have the bits of (x_i - x_j).norm().
+inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, const Index* cj, std::uint32_t m,
+                              Real radius2, Index* index, Real* distance) {
+  std::size_t count = 0;
+  std::uint32_t k = 0;
+#if defined(__AVX2__)
+  const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
+  const __m256d vr2 = _mm256_set1_pd(radius2);
+  for (; k + 4 <= m; k += 4) {
+    const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(cj + k));
+    // One aligned load per candidate and a transpose (measured faster than vgatherdpd or
+    // scalar loads).
+    const __m256d r0 = _mm256_load_pd(packed + 4 * cj[k]), r1 = _mm256_load_pd(packed + 4 * cj[k + 1]);
+    const __m256d r2 = _mm256_load_pd(packed + 4 * cj[k + 2]), r3 = _mm256_load_pd(packed + 4 * cj[k + 3]);
+    const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+    const __m256d dx = _mm256_sub_pd(vx, _mm256_permute2f128_pd(t0, t2, 0x20));
+    const __m256d dy = _mm256_sub_pd(vy, _mm256_permute2f128_pd(t1, t3, 0x20));
+    const __m256d dz = _mm256_sub_pd(vz, _mm256_permute2f128_pd(t0, t2, 0x31));
+    const __m256d d2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ));
+    count = left_pack(j4, d2, mask, index, distance, count);
+  }
+#endif
+  for (; k < m; ++k) {
+    const Index j = cj[k];
+    const Real dx = xi - packed[4 * j], dy = yi - packed[4 * j + 1], dz = zi - packed[4 * j + 2];
+    const Real d2 = dx * dx + dy * dy + dz * dz;
+    index[count] = j;
+    distance[count] = d2;
+    count += static_cast<std::size_t>(d2 < radius2);
+  }
+  // Correctly rounded square roots, vectorised by Eigen (std::sqrt's errno keeps GCC scalar).
+  Eigen::Map<Eigen::ArrayXd> root(distance, static_cast<Eigen::Index>(count));
+  root = root.sqrt();
+  return count;
+}
+
+// Row i of the filtered list `out` (readied by prepare_filtered_rows): candidate row i
+// filtered, placed at `cursor` (where the previous row of its chunk ended, or, for a chunk's
+// first row, at its candidates' start); returns where the next row of the chunk goes.
+// packed: as for filter_row, with particle i's own position at 4i.
+inline std::uint32_t filter_row_into(const NeighbourList& candidates, const Real* packed, Real radius2, Index i,
+                                     std::uint32_t cursor, NeighbourList& out) {
+  const std::uint32_t first = candidates.offset[i];
+  out.offset[i] = cursor;
+  const std::size_t count = filter_row(packed, packed[4 * i], packed[4 * i + 1], packed[4 * i + 2],
+                                       candidates.index.data() + first, candidates.offset[i + 1] - first, radius2,
+                                       out.index.data() + cursor, out.distance.data() + cursor);
+  out.row_end[i] = cursor + static_cast<std::uint32_t>(count);
+  return out.row_end[i];
+}
+
+}  // namespace sph::neighbour_filter
