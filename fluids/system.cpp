@@ -6,6 +6,7 @@
 
 #include "common/handles.h"
 #include "common/leapfrog.h"
+#include "common/neighbour_filter.h"
 
 namespace sph {
 
@@ -91,11 +92,25 @@ void System::update_neighbourhoods(bool may_reorder) {
     }
     skin_lists_.rebuild(hash_, particles_.position);
   }
-#if defined(__AVX2__)
-  // The vectorised density pass (compute_density_pressure) filters each row as it sums it.
-  filter_in_density_ = pressure_active_ && all_in_pressure_ && !number_density_;
-#endif
+  // The density pass (compute_density_pressure, which runs where pressure is active)
+  // filters each row as it sums it.
+  filter_in_density_ = pressure_active_;
   if (!filter_in_density_) skin_lists_.neighbours(particles_.position, neighbours_);
+}
+
+// The density passes filter each row of this step's neighbours from the Verlet candidates
+// just before they sum it, while the candidates' positions are in cache: one sweep of them
+// instead of two (the filter's and the pass's). Same rows, same bits. Readies the list and
+// the packed positions' storage; true when this step's rows are to be filtered.
+bool System::start_filtering_in_density() {
+  const bool filter = filter_in_density_;
+  filter_in_density_ = false;
+  const Index n = static_cast<Index>(particles_.size());
+  if (filter) {
+    prepare_filtered_rows(skin_lists_.candidates(), n, neighbours_);
+    density_input_.resize(n);
+  }
+  return filter;
 }
 
 // The particles renumbered in the hash's cell order, so that neighbours are near each other
@@ -236,20 +251,22 @@ template <bool kAllInPressure>
 void System::density_pressure_pass() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
-  const Real scale = sim_scale(), h2 = smoothing_radius() * smoothing_radius();
-  const Real image_bound = smoothing_radius() / scale * kImageBoundSlack;
   const Real self_w = poly6_.value_r2(0);
-  const Poly6Kernel poly6 = poly6_;
   const bool number_density = number_density_;
+  const bool filter = start_filtering_in_density();
+  const NeighbourList& candidates = skin_lists_.candidates();
+  const Real radius2 = skin_lists_.radius() * skin_lists_.radius();
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
   const Real* distance = neighbours_.distance.data();
   auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
-#pragma omp parallel for schedule(dynamic, 256)  // each particle writes only its own slots
-  for (Index i = 0; i < n; ++i) {
+  const Real scale = sim_scale(), h2 = smoothing_radius() * smoothing_radius();
+  const Real image_bound = smoothing_radius() / scale * kImageBoundSlack;
+  const Poly6Kernel poly6 = poly6_;
+  auto density_pressure_of = [&](Index i) {
     const MaterialInfo& mi = materials_[p.material[i]];
-    if (!kAllInPressure && !mi.takes_part_in_pressure) continue;
+    if (!kAllInPressure && !mi.takes_part_in_pressure) return;
     // rho_i = sum_j m_j W_poly6(r_ij), self term included (FLUIDS v.2 leaves it out); or,
     // with number_density, m_i sum_j W_poly6(r_ij) (each neighbour weighs m_i).
     auto weight = [&](Index j) { return number_density ? p.mass[i] : p.mass[j]; };
@@ -279,6 +296,29 @@ void System::density_pressure_pass() {
     Real pressure = mi.stiffness * (rho - mi.rest_density);  // FLUIDS v.2: k_int (rho - rho_0)
     if (mi.clamp_negative_pressure && pressure < 0) pressure = 0;
     p.pressure[i] = pressure;
+  };
+  DensityInput* in = density_input_.data();
+  const Real* packed = reinterpret_cast<const Real*>(in);
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  const Index chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel
+  {
+    if (filter) {
+#pragma omp for schedule(static)
+      for (Index i = 0; i < n; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+    }
+    // Chunks as filter_neighbour_list makes them (the same list); each particle writes only
+    // its own slots.
+#pragma omp for schedule(dynamic)
+    for (Index chunk = 0; chunk < chunks; ++chunk) {
+      const Index chunk_end = std::min<Index>(n, (chunk + 1) * kChunk);
+      std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
+      for (Index i = chunk * kChunk; i < chunk_end; ++i) {
+        // Every row is filtered (extensions may read it), also where i is not in pressure.
+        if (filter) cursor = neighbour_filter::filter_row_into(candidates, packed, radius2, i, cursor, neighbours_);
+        density_pressure_of(i);
+      }
+    }
   }
 }
 

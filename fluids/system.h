@@ -118,6 +118,7 @@ class System {
   void reorder_particles();
   int walls_near(Index i, std::array<WallPlane, 6>& near) const;
   void compute_density_pressure();
+  bool start_filtering_in_density();
   template <bool kAllInPressure>
   void density_pressure_pass();
   void compute_forces();
@@ -181,7 +182,7 @@ class System {
   static constexpr Real kSkinFraction = 0.25;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)
   // This step's neighbours are left to the density pass to filter from the candidates
-  // (update_neighbourhoods sets it where that pass is the vectorised one).
+  // (update_neighbourhoods sets it where that pass runs).
   bool filter_in_density_ = false;
   std::vector<bool> material_present_;  // at the start or from an emitter
   // The adaptive step's limits by name (StepLimit::what), built once.

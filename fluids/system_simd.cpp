@@ -90,13 +90,9 @@ void System::uniform_fluid_density() {
   const Real image_bound = h / scale * kImageBoundSlack;
   const Real self_w = poly6_.value_r2(0);
   const Poly6Kernel poly6 = poly6_;
-  // With filter_in_density_, each row of this step's neighbours is filtered from the Verlet
-  // candidates just before it is summed, while the candidates' positions are in cache: one
-  // sweep of them instead of two (the filter's and this pass's). Same rows, same bits.
-  const bool filter = filter_in_density_;
-  filter_in_density_ = false;
+  // Each row filtered just before it is summed (start_filtering_in_density).
+  const bool filter = start_filtering_in_density();
   const NeighbourList& candidates = skin_lists_.candidates();
-  if (filter) prepare_filtered_rows(candidates, n, neighbours_);
   const Real radius2 = skin_lists_.radius() * skin_lists_.radius();
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
