@@ -4,6 +4,7 @@
 // it, while the candidates' positions are still in cache.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 
@@ -117,6 +118,26 @@ inline std::uint32_t filter_row_into(const NeighbourList& candidates, const Real
                                        out.index.data() + cursor, out.distance.data() + cursor);
   out.row_end[i] = cursor + static_cast<std::uint32_t>(count);
   return out.row_end[i];
+}
+
+// Inside an OpenMP parallel region (its `omp for` binds to the enclosing one): body(i) for
+// every particle i < n, chunk by chunk (kFilterChunk particles, handed out dynamically),
+// with row i of `out` first filtered from `candidates` when `filter`. Each chunk fills only
+// its own part of `out`, so the list does not depend on the schedule.
+template <class Body>
+void for_each_row(bool filter, const NeighbourList& candidates, const Real* packed, Real radius2, Index n,
+                  NeighbourList& out, Body&& body) {
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  const Index chunks = (n + kChunk - 1) / kChunk;
+#pragma omp for schedule(dynamic)
+  for (Index chunk = 0; chunk < chunks; ++chunk) {
+    const Index end = std::min<Index>(n, (chunk + 1) * kChunk);
+    std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
+    for (Index i = chunk * kChunk; i < end; ++i) {
+      if (filter) cursor = filter_row_into(candidates, packed, radius2, i, cursor, out);
+      body(i);
+    }
+  }
 }
 
 }  // namespace sph::neighbour_filter

@@ -274,8 +274,6 @@ void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Ve
   out.packed_.resize(4 * static_cast<std::size_t>(n) + 4);
   Real* packed = out.packed_.data();
   packed += (4 - (reinterpret_cast<std::uintptr_t>(packed) / sizeof(Real)) % 4) % 4;
-  constexpr Index kChunk = NeighbourList::kFilterChunk;
-  const Index chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel
   {
 #pragma omp for schedule(static)
@@ -283,14 +281,7 @@ void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Ve
       const Vec3& x = positions[j];
       packed[4 * j] = x.x(), packed[4 * j + 1] = x.y(), packed[4 * j + 2] = x.z(), packed[4 * j + 3] = 0;
     }
-    // Each chunk fills its own part of the storage: any schedule gives the same list.
-#pragma omp for schedule(dynamic)
-    for (Index chunk = 0; chunk < chunks; ++chunk) {
-      const Index begin = chunk * kChunk, end = std::min<Index>(n, begin + kChunk);
-      std::uint32_t cursor = candidates.offset[begin];
-      for (Index i = begin; i < end; ++i)
-        cursor = neighbour_filter::filter_row_into(candidates, packed, radius2, i, cursor, out);
-    }
+    neighbour_filter::for_each_row(true, candidates, packed, radius2, n, out, [](Index) {});
   }
 }
 

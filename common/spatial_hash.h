@@ -117,9 +117,10 @@ struct NeighbourList {
   // Entries in all rows (for a filtered list not index.size(), which has the gaps).
   std::size_t entries() const;
 
-  // Scratch reused between builds (not part of the result): positions gathered into hash
-  // order (one array per coordinate), and one buffer per chunk of consecutive particles for
-  // their rows (`used` entries of it are filled; `base` is where they go in `index`).
+  // Scratch reused between builds (not part of the result). build_neighbour_list: positions
+  // gathered into hash order (one array per coordinate), and one buffer per chunk of
+  // consecutive particles for their rows (`used` entries of it are filled; `base` is where
+  // they go in `index`). filter_neighbour_list: the positions packed four doubles apart.
   struct Block {
     std::vector<Index> index;
     std::vector<Real> distance;

@@ -299,26 +299,14 @@ void System::density_pressure_pass() {
   };
   DensityInput* in = density_input_.data();
   const Real* packed = reinterpret_cast<const Real*>(in);
-  constexpr Index kChunk = NeighbourList::kFilterChunk;
-  const Index chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel
   {
     if (filter) {
 #pragma omp for schedule(static)
       for (Index i = 0; i < n; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
     }
-    // Chunks as filter_neighbour_list makes them (the same list); each particle writes only
-    // its own slots.
-#pragma omp for schedule(dynamic)
-    for (Index chunk = 0; chunk < chunks; ++chunk) {
-      const Index chunk_end = std::min<Index>(n, (chunk + 1) * kChunk);
-      std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
-      for (Index i = chunk * kChunk; i < chunk_end; ++i) {
-        // Every row is filtered (extensions may read it), also where i is not in pressure.
-        if (filter) cursor = neighbour_filter::filter_row_into(candidates, packed, radius2, i, cursor, neighbours_);
-        density_pressure_of(i);
-      }
-    }
+    // Every row is filtered (extensions may read it), also where i is not in pressure.
+    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, density_pressure_of);
   }
 }
 

@@ -102,71 +102,62 @@ void System::uniform_fluid_density() {
   DensityInput* in = density_input_.data();
   static_assert(sizeof(DensityInput) == 4 * sizeof(Real), "filter_row reads x, y, z of particle j at 4j");
   const Real* packed = reinterpret_cast<const Real*>(in);
-  constexpr Index kChunk = NeighbourList::kFilterChunk;
-  const Index chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel
   {
 #pragma omp for schedule(static)
     for (Index i = 0; i < n; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
-    // Chunks as filter_neighbour_list makes them (the same list); each particle writes only
-    // its own slots.
-#pragma omp for schedule(dynamic)
-    for (Index chunk = 0; chunk < chunks; ++chunk) {
-      const Index chunk_end = std::min<Index>(n, (chunk + 1) * kChunk);
-      std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
-      for (Index i = chunk * kChunk; i < chunk_end; ++i) {
-        const Vec3& xi = p.position[i];
-        if (filter) cursor = neighbour_filter::filter_row_into(candidates, packed, radius2, i, cursor, neighbours_);
-        std::array<WallPlane, 6> near;
-        const int walls = walls_near(i, near);
-        const NearWalls nw(near, walls, xi);
-        const WallLanes* wall_lanes = nw.lanes;
-        const __m256d* di = nw.distance_i;
-        const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
-        const __m256d vscale = _mm256_set1_pd(scale), vh2 = _mm256_set1_pd(h2), vbound = _mm256_set1_pd(image_bound);
-        const __m256d vc = _mm256_set1_pd(poly6.coefficient), two = _mm256_set1_pd(2.0);
-        __m256d acc = _mm256_setzero_pd();
-        // m_j W_poly6(r^2) = m_j c (h^2 - r^2)^3 where r^2 < h^2, else 0.
-        auto add = [&](__m256d r2, __m256d m, __m256d keep) {
-          const __m256d d = _mm256_sub_pd(vh2, r2);
-          const __m256d w = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(vc, d), d), d);
-          acc = _mm256_add_pd(acc, _mm256_and_pd(_mm256_mul_pd(m, w), _mm256_and_pd(keep, _mm256_cmp_pd(r2, vh2, _CMP_LT_OQ))));
-        };
-        const std::uint32_t end = ends[i];
-        Quad q;
-        for (std::uint32_t k = offset[i]; k < end; k += 4) {
-          q.at(index, distance, k, end, i, 2 * h / scale);
-          __m256d c[4];  // x, y, z, m of the four
-          transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
-                     _mm256_load_pd(&in[q.j[3]].x), c);
-          const __m256d r = _mm256_mul_pd(_mm256_loadu_pd(q.r), vscale);
-          add(_mm256_mul_pd(r, r), c[3], q.live);
-          for (int w = 0; w < walls; ++w) {
-            const WallLanes& wl = wall_lanes[w];
-            const __m256d dj = wl.distance(c[0], c[1], c[2]);
-            const __m256d keep = _mm256_and_pd(q.live, _mm256_cmp_pd(_mm256_add_pd(di[w], dj), vbound, _CMP_LT_OQ));
-            if (_mm256_movemask_pd(keep) == 0) continue;
-            // x_i - (x_j - 2 d_j n), in scene units, then squared and scaled to metres.
-            const __m256d t = _mm256_mul_pd(two, dj);
-            const __m256d dx = _mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx)));
-            const __m256d dy = _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny)));
-            const __m256d dz = _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz)));
-            const __m256d s2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-            add(_mm256_mul_pd(_mm256_mul_pd(s2, vscale), vscale), c[3], keep);
-          }
+    // Each particle writes only its own slots.
+    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, [&](Index i) {
+      const Vec3& xi = p.position[i];
+      std::array<WallPlane, 6> near;
+      const int walls = walls_near(i, near);
+      const NearWalls nw(near, walls, xi);
+      const WallLanes* wall_lanes = nw.lanes;
+      const __m256d* di = nw.distance_i;
+      const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
+      const __m256d vscale = _mm256_set1_pd(scale), vh2 = _mm256_set1_pd(h2), vbound = _mm256_set1_pd(image_bound);
+      const __m256d vc = _mm256_set1_pd(poly6.coefficient), two = _mm256_set1_pd(2.0);
+      __m256d acc = _mm256_setzero_pd();
+      // m_j W_poly6(r^2) = m_j c (h^2 - r^2)^3 where r^2 < h^2, else 0.
+      auto add = [&](__m256d r2, __m256d m, __m256d keep) {
+        const __m256d d = _mm256_sub_pd(vh2, r2);
+        const __m256d w = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(vc, d), d), d);
+        acc = _mm256_add_pd(acc, _mm256_and_pd(_mm256_mul_pd(m, w), _mm256_and_pd(keep, _mm256_cmp_pd(r2, vh2, _CMP_LT_OQ))));
+      };
+      const std::uint32_t end = ends[i];
+      Quad q;
+      for (std::uint32_t k = offset[i]; k < end; k += 4) {
+        q.at(index, distance, k, end, i, 2 * h / scale);
+        __m256d c[4];  // x, y, z, m of the four
+        transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
+                   _mm256_load_pd(&in[q.j[3]].x), c);
+        const __m256d r = _mm256_mul_pd(_mm256_loadu_pd(q.r), vscale);
+        add(_mm256_mul_pd(r, r), c[3], q.live);
+        for (int w = 0; w < walls; ++w) {
+          const WallLanes& wl = wall_lanes[w];
+          const __m256d dj = wl.distance(c[0], c[1], c[2]);
+          const __m256d keep = _mm256_and_pd(q.live, _mm256_cmp_pd(_mm256_add_pd(di[w], dj), vbound, _CMP_LT_OQ));
+          if (_mm256_movemask_pd(keep) == 0) continue;
+          // x_i - (x_j - 2 d_j n), in scene units, then squared and scaled to metres.
+          const __m256d t = _mm256_mul_pd(two, dj);
+          const __m256d dx = _mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx)));
+          const __m256d dy = _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny)));
+          const __m256d dz = _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz)));
+          const __m256d s2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+          add(_mm256_mul_pd(_mm256_mul_pd(s2, vscale), vscale), c[3], keep);
         }
-        Real rho = p.mass[i] * self_w + lane_sum(acc);
-        for (int w = 0; w < walls; ++w) {  // i's own images
-          const Real r2_self = (xi - near[w].mirror(xi)).squaredNorm() * scale * scale;
-          if (r2_self < h2) rho += p.mass[i] * poly6.value_r2(r2_self);
-        }
-        p.density[i] = rho;
-        const MaterialInfo& mi = materials_[p.material[i]];
-        Real pressure = mi.stiffness * (rho - mi.rest_density);  // FLUIDS v.2: k_int (rho - rho_0)
-        if (mi.clamp_negative_pressure && pressure < 0) pressure = 0;
-        p.pressure[i] = pressure;
       }
-    }
+      Real rho = p.mass[i] * self_w + lane_sum(acc);
+      for (int w = 0; w < walls; ++w) {  // i's own images
+        const Real r2_self = (xi - near[w].mirror(xi)).squaredNorm() * scale * scale;
+        if (r2_self < h2) rho += p.mass[i] * poly6.value_r2(r2_self);
+      }
+      p.density[i] = rho;
+      const MaterialInfo& mi = materials_[p.material[i]];
+      Real pressure = mi.stiffness * (rho - mi.rest_density);  // FLUIDS v.2: k_int (rho - rho_0)
+      if (mi.clamp_negative_pressure && pressure < 0) pressure = 0;
+      p.pressure[i] = pressure;
+    });
   }
 }
 
