@@ -76,6 +76,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   for (const auto& e : params_)
     if (e && e->hourglass > 0) any_hourglass_ = true;
   compute_kernel_data();
+  refresh_all_entries();
   compute_corrections();
   overstretched_.assign(n, 0);
   reference_pair_count_.resize(n);
@@ -117,6 +118,30 @@ void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
   pair_hourglass_[k] = r > 0 ? pair_w_[k] / (r * r) : 0;                   // W / |X_ji|^2
 }
 
+void ElasticSolid::refresh_entries(Index s) {
+  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
+    const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+    entry_weight_[k] = mass_[t] * pair_w_[pk];
+    entry_gradient_[k] = volume_[t] * pair_dw_[pk];
+    entry_hourglass_[k] = 0.5 * volume_[t] * pair_hourglass_[pk];
+  }
+}
+
+void ElasticSolid::refresh_all_entries() {
+  const std::size_t entries = pairs_.pair_ids.size();
+  entry_weight_.resize(entries);
+  entry_gradient_.resize(entries);
+  entry_hourglass_.resize(entries);
+  const Index n = static_cast<Index>(pairs_.slots());
+#pragma omp parallel for schedule(static)
+  for (Index s = 0; s < n; ++s) refresh_entries(s);
+}
+
+void ElasticSolid::load_state(StateReader& in) {
+  fields(in, *this);
+  refresh_all_entries();
+}
+
 // L_i = (sum_j V_j grad_i W_ij X_ji^T)^-1 (NOTES.md; our addition to Becker), a
 // pseudo-inverse where singular. With grad_i W_ij = (W'/r) (X_i - X_j) the sum is the
 // symmetric B = -sum_j V_j (W'/r) X_ji X_ji^T.
@@ -130,7 +155,7 @@ void ElasticSolid::compute_corrections() {
 
 void ElasticSolid::compute_correction(Index s) {
   Mat3 B = Mat3::Zero();
-  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
     const Vec3 X = reference_[t] - reference_[s];
     B -= (volume_[t] * pair_dw_[pk]) * X * X.transpose();
@@ -166,11 +191,11 @@ ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>&
   const Vec4 xi = x[s], vi = v[s], Xi = reference4_[s];
   Mat43 A = Mat43::Zero(), Cx = Mat43::Zero(), Cv = Mat43::Zero();
   SlotState st;
-  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
-    const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
+    const Index t = pairs_.other_slot[k];
     const Vec4 X = reference4_[t] - Xi;
-    const Vec4 xm = (mass_[t] * pair_w_[pk]) * (x[t] - xi);
-    const Real c = volume_[t] * pair_dw_[pk];
+    const Vec4 xm = entry_weight_[k] * (x[t] - xi);
+    const Real c = entry_gradient_[k];
     const Vec4 xc = c * (x[t] - xi), vc = c * (v[t] - vi);
     if (break_length_ > 0) {
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
@@ -247,7 +272,7 @@ std::vector<Index> ElasticSolid::overstretched_pairs() const {
   if (!(break_length_ > 0)) return out;
   for (std::size_t s = 0; s < particle_.size(); ++s) {
     if (!overstretched_[s]) continue;
-    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
       const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
       if (pairs_.pairs[pk].a != static_cast<Index>(s)) continue;  // once, from its first end (both ends flag it)
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
@@ -324,8 +349,10 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
   }
   std::sort(touched_slots.begin(), touched_slots.end());
   touched_slots.erase(std::unique(touched_slots.begin(), touched_slots.end()), touched_slots.end());
-  // Each slot writes only its own correction and state, so the order does not matter.
+  // Each slot writes only its own entries, correction and state, so the order does not matter.
   const Index touched = static_cast<Index>(touched_slots.size());
+#pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
+  for (Index k = 0; k < touched; ++k) refresh_entries(touched_slots[k]);
 #pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
   for (Index k = 0; k < touched; ++k) compute_correction(touched_slots[k]);
 #pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
@@ -333,24 +360,28 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
   return dropped;
 }
 
-// The per-slot lists without the dropped pairs (ascending ids), in one sequential pass.
+// The lists of the dropped pairs' ends (ids ascending) without those pairs, each shortened
+// in place: the other slots' lists and every entry's position stay as they are.
 void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
-  const std::size_t slots = pairs_.slots();
-  std::uint32_t w = 0, begin = 0;
-  for (std::size_t s = 0; s < slots; ++s) {
-    const std::uint32_t end = pairs_.offset[s + 1];
-    for (std::uint32_t k = begin; k < end; ++k) {
+  std::vector<Index> ends;
+  ends.reserve(2 * dropped.size());
+  for (Index id : dropped) ends.push_back(pairs_.pairs[id].a), ends.push_back(pairs_.pairs[id].b);
+  std::sort(ends.begin(), ends.end());
+  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+  for (Index s : ends) {
+    std::uint32_t w = pairs_.offset[s];
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
       const Index id = pairs_.pair_ids[k];
-      if (visibility_[id] >= 1 && std::binary_search(dropped.begin(), dropped.end(), id)) continue;
+      if (std::binary_search(dropped.begin(), dropped.end(), id)) continue;
       pairs_.pair_ids[w] = id;
       pairs_.other_slot[w] = pairs_.other_slot[k];
+      entry_weight_[w] = entry_weight_[k];
+      entry_gradient_[w] = entry_gradient_[k];
+      entry_hourglass_[w] = entry_hourglass_[k];
       ++w;
     }
-    begin = end;
-    pairs_.offset[s + 1] = w;
+    pairs_.end[s] = w;
   }
-  pairs_.pair_ids.resize(w);
-  pairs_.other_slot.resize(w);
 }
 
 void ElasticSolid::accumulate_forces(System& system) {
@@ -362,14 +393,14 @@ void ElasticSolid::accumulate_forces(System& system) {
     const Vec4 xi = current_[s], vi = velocity_[s], Xi = reference4_[s];
     const Mat43& Qi = stress_term_[s];
     Vec4 elastic = Vec4::Zero(), hourglass = Vec4::Zero();
-    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.offset[s + 1]; ++k) {
-      const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
+    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
+      const Index t = pairs_.other_slot[k];
       const Vec4 X = reference4_[t] - Xi;
       // f_i = -V_i sum_j V_j (W'/r) (Q_i + Q_j) X_ji, Q = R sigma L: minus the gradient of
       // sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered
       // over the symmetric pairs; the pair's two terms are exact negatives of each other.
       const Mat43 Q = Qi + stress_term_[t];
-      elastic -= (volume_[t] * pair_dw_[pk]) * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
+      elastic -= entry_gradient_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
       if (!any_hourglass_) continue;
       // Ganzenmuller 2015 eq. 19: the error of predicting x_ji from each end's deformation
       // gradient, along the pair, pushed back by a spring scaled like E. Its rate (the same
@@ -388,7 +419,7 @@ void ElasticSolid::accumulate_forces(System& system) {
       const Real di = (PiX - x - ei.damping_time * v).dot(dir);
       const Real dj = (PjX - x - ej.damping_time * v).dot(dir);
       const Real stiffness = ei.hourglass * ei.youngs_modulus * di + ej.hourglass * ej.youngs_modulus * dj;
-      hourglass -= (0.5 * volume_[t] * pair_hourglass_[pk] * stiffness) * dir;
+      hourglass -= (entry_hourglass_[k] * stiffness) * dir;
     }
     p.acceleration[particle_[s]] += (volume_[s] / mass_[s]) * (elastic + hourglass).head<3>();
   }
@@ -456,6 +487,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   pair_hourglass_.swap(hg);
   visibility_.swap(vis);
   pairs_.rebuild_lists(particle_.size());
+  refresh_all_entries();
   dead_pairs_ = 0;
   if (removed) compute_corrections();
 }

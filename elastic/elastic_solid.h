@@ -40,7 +40,7 @@ class ElasticSolid : public Extension {
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
   // Every array below but the materials' parameters (fixed by the scene).
   void save_state(StateWriter& out) const override { fields(out, *this); }
-  void load_state(StateReader& in) override { fields(in, *this); }
+  void load_state(StateReader& in) override;
 
   // --- state, per elastic slot (slots follow particle order) ---
   std::size_t slots() const { return particle_.size(); }
@@ -78,7 +78,7 @@ class ElasticSolid : public Extension {
   Real support(Index slot) const { return support_[slot]; }
   Real mass(Index slot) const { return mass_[slot]; }
   Vec3 current_position(Index slot) const { return current_[slot].head<3>(); }  // metres, this step
-  int pair_count(Index slot) const { return static_cast<int>(pairs_.offset[slot + 1] - pairs_.offset[slot]); }
+  int pair_count(Index slot) const { return static_cast<int>(pairs_.end[slot] - pairs_.offset[slot]); }
   int reference_pair_count(Index slot) const { return reference_pair_count_[slot]; }
   long broken_pairs() const { return broken_pairs_; }  // pairs dropped so far
   // Pairs still joining their ends. A dropped pair keeps its id (visibility 1, in no slot's
@@ -126,6 +126,8 @@ class ElasticSolid : public Extension {
   void compute_corrections();
   void compute_correction(Index s);
   void remove_from_lists(const std::vector<Index>& dropped);  // ascending pair ids
+  void refresh_entries(Index s);  // slot s's entry_* from its pairs' kernel data
+  void refresh_all_entries();
   // Stress and what the force sweep reads of slot s, from this step's positions.
   void refresh_slot(Index s);
   void store(Index s, const SlotState& st);  // slot s's state arrays from an evaluation
@@ -146,6 +148,11 @@ class ElasticSolid : public Extension {
   std::vector<Real> pair_dw_;  // W'(|X_ji|) / |X_ji| per pair (negative)
   std::vector<Real> pair_hourglass_;  // W(|X_ji|) / |X_ji|^2 per pair
   std::vector<Real> visibility_;      // A per pair (paper eq. 1); 0 unless something tears
+  // Per list entry (the layout of pairs_.pair_ids), what the pair sweeps of its slot read,
+  // so they stream through memory instead of looking pairs up by id: for entry k of slot s,
+  // pair p to slot t, m_t W_p, V_t W'_p / r and V_t W_p / (2 r^2) (the products those sweeps
+  // form, so the same bits). Derived: rebuilt whenever the lists or the kernel data change.
+  std::vector<Real> entry_weight_, entry_gradient_, entry_hourglass_;
 
   std::vector<Index> particle_;       // slot -> particle index
   std::vector<Index> slot_of_;        // particle index -> slot or -1

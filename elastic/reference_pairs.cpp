@@ -23,6 +23,7 @@ void ReferencePairs::rebuild_lists(std::size_t slots) {
     other_slot[fill[pairs[k].b]] = pairs[k].a;
     pair_ids[fill[pairs[k].b]++] = static_cast<Index>(k);
   }
+  end.assign(offset.begin() + 1, offset.end());
 }
 
 ReferencePairs build_reference_pairs(const std::vector<Vec3>& reference, const std::vector<std::int32_t>& group,

@@ -17,14 +17,19 @@ struct ElasticPair {
 
 struct ReferencePairs {
   std::vector<ElasticPair> pairs;    // ordered by (a, b) when built
-  std::vector<std::uint32_t> offset; // per slot s: its pair ids are pair_ids[offset[s] .. offset[s+1])
+  // Per slot s: its pair ids are pair_ids[offset[s] .. end[s]). A slot's list may end before
+  // the next one starts (offset[s + 1]): a pair that goes is taken out of its two ends'
+  // lists in place, without moving any other slot's list.
+  std::vector<std::uint32_t> offset;
+  std::vector<std::uint32_t> end;
   std::vector<Index> pair_ids;       // ascending within each slot
   std::vector<Index> other_slot;     // same layout: the other end of each of those pairs
 
-  std::size_t slots() const { return offset.empty() ? 0 : offset.size() - 1; }
+  std::size_t slots() const { return end.size(); }
   // The other end of pair k seen from slot s.
   Index other(Index k, Index s) const { return pairs[k].a == s ? pairs[k].b : pairs[k].a; }
-  // Rebuilds offset and pair_ids from `pairs` for `slots` slots.
+  // Rebuilds offset, end, pair_ids and other_slot from `pairs` for `slots` slots (each list
+  // ending where the next starts).
   void rebuild_lists(std::size_t slots);
 };
 
@@ -34,7 +39,7 @@ void state_fields(Archive& a, ElasticPair& p) {
 }
 template <class Archive>
 void state_fields(Archive& a, ReferencePairs& r) {
-  a(r.pairs), a(r.offset), a(r.pair_ids), a(r.other_slot);
+  a(r.pairs), a(r.offset), a(r.end), a(r.pair_ids), a(r.other_slot);
 }
 
 // Pairs of slots within distance h (strictly) of each other at `reference` (metres) that

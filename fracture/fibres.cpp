@@ -93,7 +93,7 @@ std::vector<Vec3> surface_normals(const std::vector<Vec3>& x, const std::vector<
     const CubicSplineKernel kernel(h[s]);
     Vec3 gradient = Vec3::Zero();
     Real weight = 0;
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Vec3 d = x[s] - x[pairs.other_slot[k]];
       const Real w = kernel.value(d.norm());
       gradient += w * d, weight += w;
@@ -109,7 +109,7 @@ std::vector<Vec3> surface_normals(const std::vector<Vec3>& x, const std::vector<
   for (int pass = 0; pass < 2; ++pass) {
     std::vector<Vec3> smoothed(normal);
     for (Index s : layer)
-      for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k)
+      for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k)
         if (source[pairs.other_slot[k]] >= 0) smoothed[s] += normal[pairs.other_slot[k]];
     for (Index s : layer) normal[s] = smoothed[s].norm() > 0 ? Vec3(smoothed[s].normalized()) : normal[s];
   }
@@ -119,7 +119,7 @@ std::vector<Vec3> surface_normals(const std::vector<Vec3>& x, const std::vector<
   while (!layer.empty()) {
     next.clear();
     for (Index s : layer)
-      for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k)
+      for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k)
         if (source[pairs.other_slot[k]] < 0) next.push_back(pairs.other_slot[k]);
     std::sort(next.begin(), next.end());
     next.erase(std::unique(next.begin(), next.end()), next.end());
@@ -127,7 +127,7 @@ std::vector<Vec3> surface_normals(const std::vector<Vec3>& x, const std::vector<
     for (std::size_t q = 0; q < next.size(); ++q) {
       const Index t = next[q];
       Real best = std::numeric_limits<Real>::infinity();
-      for (std::uint32_t k = pairs.offset[t]; k < pairs.offset[t + 1]; ++k) {
+      for (std::uint32_t k = pairs.offset[t]; k < pairs.end[t]; ++k) {
         const Index src = source[pairs.other_slot[k]];
         if (src < 0) continue;
         const Real d = (x[src] - x[t]).squaredNorm();

@@ -194,7 +194,7 @@ void Tearing::seed_cracks(const System& system) {
     const Index i = e.particle(s);
     const Real ratio = plane_[s].ratio;
     bool seeds = ratio > 1;
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1] && seeds; ++k) {
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s] && seeds; ++k) {
       const Index t = pairs.other_slot[k], j = e.particle(t);
       if (!candidate_[t]) continue;
       const Real other = plane_[t].ratio;
@@ -231,7 +231,7 @@ void Tearing::seed_cracks(const System& system) {
     }
     const Vec3 xi = e.current_position(s);
     samples.clear();
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index t = pairs.other_slot[k];
       samples.push_back({e.current_position(t), e.mass(t), principal_of(t)});
     }
@@ -241,7 +241,7 @@ void Tearing::seed_cracks(const System& system) {
     // pairs on whichever side the eigenvector's arbitrary sign picks, and two particles
     // facing each other across a crack tip would then start two parallel cracks.
     Real spacing = std::numeric_limits<Real>::infinity();
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k)
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k)
       spacing = std::min(spacing, (e.reference_position(pairs.other_slot[k]) - e.reference_position(s)).norm());
     if (!std::isfinite(spacing)) continue;  // no pairs left: nothing to cut
     const Real bias = stress_side_bias(xi, axis, h, samples);
@@ -265,7 +265,7 @@ Vec3 Tearing::neighbourhood_principal_direction(Index s) const {
   const Vec3 xs = e.current_position(s);
   auto world = [&](Index t) { return Mat3(e.rotation(t) * e.stress(t) * e.rotation(t).transpose()); };
   Mat3 mean = e.mass(s) * kernel.value(0) * world(s);
-  for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+  for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
     const Index t = pairs.other_slot[k];
     mean += e.mass(t) * kernel.value((e.current_position(t) - xs).norm()) * world(t);
   }
@@ -313,7 +313,7 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
     if (i >= static_cast<Index>(p.size())) continue;
     const Index s = e.slot_of(i);
     if (s < 0) continue;
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index pk = pairs.pair_ids[k];
       if (stamp[pk] == scratch.stamp) continue;
       stamp[pk] = scratch.stamp;

@@ -131,7 +131,7 @@ io::Frame make_frame(const System& s) {
 
 namespace {
 
-constexpr std::uint32_t kCheckpointVersion = 2;  // 2: the adaptive step
+constexpr std::uint32_t kCheckpointVersion = 3;  // 2: the adaptive step; 3: elastic lists end per slot
 constexpr const char* kCheckpointFile = "checkpoint.bin";
 
 // What run_system keeps between steps besides the system: its outputs so far and its

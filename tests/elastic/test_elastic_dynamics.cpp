@@ -104,14 +104,14 @@ Real roughness(System& system, const std::vector<Vec3>& start) {
   for (std::size_t s = 0; s < solid.slots(); ++s) {
     const Index i = solid.particle(static_cast<Index>(s));
     Mat3 xX = Mat3::Zero(), XX = Mat3::Zero();
-    for (auto k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+    for (auto k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index j = solid.particle(pairs.other_slot[k]);
       const Vec3 X = start[j] - start[i], x = p.position[j] - p.position[i];
       xX += x * X.transpose();
       XX += X * X.transpose();
     }
     const Mat3 F = xX * XX.completeOrthogonalDecomposition().pseudoInverse();
-    for (auto k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+    for (auto k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index j = solid.particle(pairs.other_slot[k]);
       const Vec3 X = start[j] - start[i], x = p.position[j] - p.position[i];
       sum += (x - F * X).squaredNorm() / X.squaredNorm();

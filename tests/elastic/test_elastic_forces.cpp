@@ -83,10 +83,10 @@ TEST(ElasticForces, SymmetricPairsAreTheUnionOfBothCappedDirections) {
   std::size_t asymmetric = 0;
   for (std::size_t s = 0; s < solid.slots(); ++s) {
     // At least the 20 it chose (a full interior neighbourhood has 26 within h = 2 spacings).
-    const std::size_t count = pairs.offset[s + 1] - pairs.offset[s];
+    const std::size_t count = pairs.end[s] - pairs.offset[s];
     EXPECT_GE(count, 6u);
     if (count > 20) ++asymmetric;  // chosen by others beyond its own 20
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.offset[s + 1]; ++k) {
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index pk = pairs.pair_ids[k], t = pairs.other(pk, static_cast<Index>(s));
       EXPECT_EQ(pairs.other_slot[k], t);  // the list's other end is the pair's
       if (k > pairs.offset[s]) {
@@ -95,7 +95,7 @@ TEST(ElasticForces, SymmetricPairsAreTheUnionOfBothCappedDirections) {
       EXPECT_LT((solid.reference_position(t) - solid.reference_position(static_cast<Index>(s))).norm(), h);
       // The other end reaches the same pair.
       bool found = false;
-      for (std::uint32_t q = pairs.offset[t]; q < pairs.offset[t + 1]; ++q) found |= pairs.pair_ids[q] == pk;
+      for (std::uint32_t q = pairs.offset[t]; q < pairs.end[t]; ++q) found |= pairs.pair_ids[q] == pk;
       EXPECT_TRUE(found);
     }
   }

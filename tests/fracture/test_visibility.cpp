@@ -70,7 +70,7 @@ TEST(Visibility, APairIsDroppedExactlyAtOne) {
   EXPECT_EQ(e.broken_pairs(), 1);
   // Gone from both neighbourhoods.
   for (Index s : {a, b})
-    for (std::uint32_t k = e.pairs().offset[s]; k < e.pairs().offset[s + 1]; ++k)
+    for (std::uint32_t k = e.pairs().offset[s]; k < e.pairs().end[s]; ++k)
       EXPECT_NE(e.pairs().other_slot[k], s == a ? b : a);
   // Increments past 1 are capped: the visibility of a kept pair stays in [0, 1].
   e.change_visibility({{1, 0.6}, {1, 0.6}}, {});
