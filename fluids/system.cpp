@@ -225,12 +225,11 @@ void System::step() {
 // and forces also sum over the mirror images of its neighbours (and of itself). An image of
 // a neighbour within h of x_i is always the image of a neighbour already in i's list (for
 // particles on the domain side), so no second search is needed.
-int System::walls_near(Index i, std::array<WallPlane, 6>& near) const {
-  if (!scene_.domain.mirror) return 0;
+int System::mirror_walls_near(Index i, WallList& near) const {
   const Real h_scene = smoothing_radius() / sim_scale();
   int count = 0;
   for (const WallPlane& w : wall_planes_)
-    if (w.distance(particles_.position[i]) < h_scene) near[count++] = w;
+    if (w.distance(particles_.position[i]) < h_scene) near.plane[count++] = &w;
   return count;
 }
 
@@ -277,7 +276,7 @@ void System::density_pressure_pass() {
       const Real r = distance[k] * scale;
       rho += weight(j) * poly6.value_r2(r * r);
     }
-    std::array<WallPlane, 6> near;
+    WallList near;
     const int walls = walls_near(i, near);
     for (int w = 0; w < walls; ++w) {
       const Vec3& xi = p.position[i];
@@ -375,7 +374,7 @@ void System::force_pass() {
         if (r >= h) return;
         add_pair(j, rij, r, vj);
       };
-      std::array<WallPlane, 6> near;
+      WallList near;
       const int walls = walls_near(i, near);
       for (int w = 0; w < walls; ++w) {
         const Real di = near[w].distance(xi);

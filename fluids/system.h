@@ -116,7 +116,14 @@ class System {
  private:
   void update_neighbourhoods(bool may_reorder);
   void reorder_particles();
-  int walls_near(Index i, std::array<WallPlane, 6>& near) const;
+  // The walls within h of a particle under the mirror boundary: pointers into wall_planes_
+  // (left uninitialised, so a scene without the mirror boundary pays nothing for the list).
+  struct WallList {
+    std::array<const WallPlane*, 6> plane;
+    const WallPlane& operator[](int w) const { return *plane[w]; }
+  };
+  int walls_near(Index i, WallList& near) const { return scene_.domain.mirror ? mirror_walls_near(i, near) : 0; }
+  int mirror_walls_near(Index i, WallList& near) const;
   void compute_density_pressure();
   bool start_filtering_in_density();
   template <bool kAllInPressure>

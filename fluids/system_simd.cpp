@@ -44,10 +44,10 @@ struct WallLanes {
 struct NearWalls {
   WallLanes lanes[6];
   __m256d distance_i[6];
-  NearWalls(const std::array<WallPlane, 6>& near, int count, const Vec3& xi) {
+  NearWalls(const std::array<const WallPlane*, 6>& near, int count, const Vec3& xi) {
     for (int w = 0; w < count; ++w) {
-      lanes[w] = WallLanes(near[w]);
-      distance_i[w] = _mm256_set1_pd(near[w].distance(xi));
+      lanes[w] = WallLanes(*near[w]);
+      distance_i[w] = _mm256_set1_pd(near[w]->distance(xi));
     }
   }
 };
@@ -109,9 +109,9 @@ void System::uniform_fluid_density() {
     // Each particle writes only its own slots.
     neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, [&](Index i) {
       const Vec3& xi = p.position[i];
-      std::array<WallPlane, 6> near;
+      WallList near;
       const int walls = walls_near(i, near);
-      const NearWalls nw(near, walls, xi);
+      const NearWalls nw(near.plane, walls, xi);
       const WallLanes* wall_lanes = nw.lanes;
       const __m256d* di = nw.distance_i;
       const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
@@ -192,9 +192,9 @@ void System::uniform_fluid_forces() {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
       const Real pi = p.pressure[i], rhoi = p.density[i];
-      std::array<WallPlane, 6> near;
+      WallList near;
       const int walls = walls_near(i, near);
-      const NearWalls nw(near, walls, xi);
+      const NearWalls nw(near.plane, walls, xi);
       const WallLanes* wall_lanes = nw.lanes;
       const __m256d* di = nw.distance_i;
       const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
