@@ -109,7 +109,7 @@ namespace {
 // Inside a parallel region, after every chunk of kChunk consecutive particles has filled its
 // block (rows ending at offset[i + 1] within the block): places the blocks one after the
 // other in chunk order, so the list does not depend on which thread filled which block.
-void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool& too_many) {
+void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool distances, bool& too_many) {
   const Index chunks = (n + chunk_size - 1) / chunk_size;
 #pragma omp single
   {
@@ -122,7 +122,8 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool& too
       too_many = true;
     } else {
       out.index.resize(total);
-      out.distance.resize(total);
+      if (distances) out.distance.resize(total);
+      else out.distance.clear();
     }
   }  // (implicit barrier)
   if (too_many) return;
@@ -133,7 +134,7 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool& too
     const Index begin = chunk * chunk_size, end = std::min<Index>(n, begin + chunk_size);
     for (Index i = begin; i < end; ++i) out.offset[i + 1] += base;
     std::copy_n(block.index.begin(), block.used, out.index.begin() + base);
-    std::copy_n(block.distance.begin(), block.used, out.distance.begin() + base);
+    if (distances) std::copy_n(block.distance.begin(), block.used, out.distance.begin() + base);
   }
 }
 }  // namespace
@@ -141,7 +142,7 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool& too
 
 
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
-                          NeighbourList& out) {
+                          NeighbourList& out, bool distances) {
   const std::vector<Index>& order = hash.sorted_indices();
   if (order.size() != positions.size())
     throw std::invalid_argument("build_neighbour_list: the hash was built from another particle set");
@@ -168,6 +169,9 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   constexpr Index kChunk = 1024;
   const Index chunks = (n + kChunk - 1) / kChunk;
   if (out.blocks_.size() < static_cast<std::size_t>(chunks)) out.blocks_.resize(chunks);
+  // Without distances, each row's squared distances go to a scratch row of its thread.
+  if (!distances && out.row_scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
+    out.row_scratch_.resize(omp_get_max_threads());
 
 #pragma omp parallel
   {
@@ -196,12 +200,14 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
         if (block.index.size() < used + candidates + 4) {  // + 4: left_pack's slack
           const std::size_t grown = std::max<std::size_t>(2 * block.index.size(), used + candidates + 1024);
           block.index.resize(grown);
-          block.distance.resize(grown);
+          if (distances) block.distance.resize(grown);
         }
+        std::vector<Real>& scratch = distances ? block.distance : out.row_scratch_[omp_get_thread_num()];
+        if (!distances && scratch.size() < candidates + 4) scratch.resize(candidates + 1024);
         // d2 is summed as Eigen's squaredNorm() does, ((dx^2 + dy^2) + dz^2), so distances are
         // exactly |x_i - x_j|; the AVX2 path does the same operations four candidates at a time.
         Index* index = block.index.data() + used;
-        Real* d2s = block.distance.data() + used;
+        Real* d2s = distances ? block.distance.data() + used : scratch.data();
         std::size_t count = 0;
         for (int r = 0; r < row_count; ++r) {
           int s = rows[r][0];
@@ -231,15 +237,17 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
             count += static_cast<std::size_t>((d2 < radius2) & (j != i));
           }
         }
-        // Correctly rounded square roots, vectorised by Eigen (std::sqrt's errno keeps GCC scalar).
-        Eigen::Map<Eigen::ArrayXd> root(d2s, static_cast<Eigen::Index>(count));
-        root = root.sqrt();
+        if (distances) {
+          // Correctly rounded square roots, vectorised by Eigen (std::sqrt's errno keeps GCC scalar).
+          Eigen::Map<Eigen::ArrayXd> root(d2s, static_cast<Eigen::Index>(count));
+          root = root.sqrt();
+        }
         used += count;
         out.offset[i + 1] = static_cast<std::uint32_t>(used);
       }
       block.used = used;
     }  // (implicit barrier)
-    concatenate_blocks(out, n, kChunk, too_many);
+    concatenate_blocks(out, n, kChunk, distances, too_many);
   }
   if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
 }
@@ -319,7 +327,8 @@ bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const
 }
 
 void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions) {
-  build_neighbour_list(hash, positions, candidate_radius(), candidates_);
+  // The filter measures every candidate again: the candidates keep no distances.
+  build_neighbour_list(hash, positions, candidate_radius(), candidates_, false);
   built_at_ = positions;
   built_ = true;
   ++rebuilds_;

@@ -108,7 +108,7 @@ struct NeighbourList {
   std::vector<std::uint32_t> offset;   // n + 1 entries: row starts (and, compressed, the end)
   std::vector<std::uint32_t> row_end;  // n entries for a filtered list, else empty
   std::vector<Index> index;
-  std::vector<Real> distance;  // |x_i - x_j| in scene units, same layout as index
+  std::vector<Real> distance;  // |x_i - x_j| in scene units, same layout as index (empty: not kept)
 
   // Row ends: ends()[i] is where row i stops.
   const std::uint32_t* ends() const { return row_end.empty() ? offset.data() + 1 : row_end.data(); }
@@ -130,6 +130,7 @@ struct NeighbourList {
   std::array<std::vector<Real>, 3> gathered_;
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
+  std::vector<std::vector<Real>> row_scratch_;  // per thread: a row's squared distances, when not kept
 };
 
 // One pass over the hash, parallel over particles with OpenMP: the rows of each chunk of
@@ -139,8 +140,9 @@ struct NeighbourList {
 // are neighbours, those exactly `radius` apart are not). `hash` must have been built from
 // `positions`, and radius <= hash.cell_size() (up to 5e-9 relative over is accepted);
 // otherwise std::invalid_argument. Reuses `out`'s storage.
+// With `distances` false, `out.distance` is left empty (rows of indices only).
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
-                          NeighbourList& out);
+                          NeighbourList& out, bool distances = true);
 
 // The entries of `candidates` (a list over the same particles) that are closer than `radius`
 // at `positions`, with their distances |x_i - x_j| (the same bits as build_neighbour_list),

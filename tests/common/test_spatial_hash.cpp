@@ -255,6 +255,29 @@ TEST(SpatialHash, SameResultWithOneAndTwoThreads) {
   EXPECT_GT(lists[0].index.size(), 20000u);
 }
 
+// The Verlet candidates are built without distances: the same rows, at 1 and 2 threads,
+// and no distance array.
+TEST(SpatialHash, ListWithoutDistancesHasTheSameRows) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const auto x = random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), 27);
+  SpatialHash hash;
+  hash.configure(lo, hi, 0.05);
+  hash.build(x);
+  NeighbourList with;
+  build_neighbour_list(hash, x, 0.05, with);
+  const int saved = omp_get_max_threads();
+  for (int t = 1; t <= 2; ++t) {
+    omp_set_num_threads(t);
+    NeighbourList without;
+    build_neighbour_list(hash, x, 0.05, without, false);
+    EXPECT_EQ(without.offset, with.offset) << t << " threads";
+    EXPECT_EQ(without.index, with.index) << t << " threads";
+    EXPECT_TRUE(without.distance.empty());
+  }
+  omp_set_num_threads(saved);
+  EXPECT_GT(with.index.size(), 20000u);
+}
+
 TEST(SpatialHash, QueryAabbIsASupersetFromOverlappingCellsOnly) {
   const Vec3 lo(0, 0, 0), hi(1, 1, 1);
   const auto x = random_points(4000, Vec3::Constant(-0.3), Vec3::Constant(1.3), 9);
