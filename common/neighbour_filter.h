@@ -8,8 +8,6 @@
 #include <array>
 #include <cstdint>
 
-#include <Eigen/Core>
-
 #if defined(__AVX2__)
 #include <immintrin.h>
 #endif
@@ -44,6 +42,15 @@ constexpr std::array<LeftPack, 16> make_left_pack(bool doubles) {
 alignas(32) inline constexpr std::array<LeftPack, 16> kLeftPack = make_left_pack(true);
 alignas(32) inline constexpr std::array<LeftPack, 16> kLeftPackInts = make_left_pack(false);
 
+// Appends the lanes of j4 whose bit in `mask` is set to index[count..], in lane order, and
+// returns the new count (stores four lanes: index needs three entries of slack).
+inline std::size_t left_pack_indices(__m128i j4, int mask, Index* index, std::size_t count) {
+  const __m128i pack_ints = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPackInts[mask].data()));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(index + count),
+                   _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(j4), pack_ints)));
+  return count + static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+}
+
 // Appends the lanes of (j4, d2) whose bit in `mask` is set to index[count..] and
 // d2s[count..], in lane order, and returns the new count. Always stores four lanes (the
 // buffers need three entries of slack): no branch on the outcome, which the neighbour tests
@@ -51,24 +58,22 @@ alignas(32) inline constexpr std::array<LeftPack, 16> kLeftPackInts = make_left_
 inline std::size_t left_pack(__m128i j4, __m256d d2, int mask, Index* index, Real* d2s, std::size_t count) {
   const __m256i pack = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack[mask].data()));
   _mm256_storeu_pd(d2s + count, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(d2), pack)));
-  const __m128i pack_ints = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPackInts[mask].data()));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(index + count),
-                   _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(j4), pack_ints)));
-  return count + static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+  return left_pack_indices(j4, mask, index, count);
 }
 #endif
 
 // The candidates cj[0 .. m) of the particle at (xi, yi, zi) that are closer than
-// sqrt(radius2), in their order, written to index[0 ..) with their distances |x_i - x_j| to
-// distance[0 ..); returns how many. `packed` holds x, y, z and one more value of particle j
-// at 4j (32-byte aligned; the fourth is not read). Writes only index[0 .. m) and
-// distance[0 .. m): the vector path stores four lanes at a time, but from a count that is at
-// most the candidates already read. So a row written at or before its candidates' start
-// never reaches the next row's candidates' start (see NeighbourList).
-// d2 = ((dx^2 + dy^2) + dz^2) as Eigen's squaredNorm() sums it, and the roots are correctly
-// rounded, so the distances have the bits of (x_i - x_j).norm().
+// sqrt(radius2), in their order, written to index[0 ..); returns how many. `packed` holds x,
+// y, z and one more value of particle j at 4j (32-byte aligned; the fourth is not read).
+// Writes only index[0 .. m): the vector path stores four lanes at a time, but from a count
+// that is at most the candidates already read. So a row written at or before its
+// candidates' start never reaches the next row's candidates' start (see NeighbourList).
+// d2 = ((dx^2 + dy^2) + dz^2) as Eigen's squaredNorm() sums it: a pair is kept exactly
+// when (x_i - x_j).squaredNorm() < radius2. No distance is kept: the passes that read the
+// rows measure each pair again from the positions they load anyway (one load of 8 bytes
+// per slot less, and the list half the size).
 inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, const Index* cj, std::uint32_t m,
-                              Real radius2, Index* index, Real* distance) {
+                              Real radius2, Index* index) {
   std::size_t count = 0;
   std::uint32_t k = 0;
 #if defined(__AVX2__)
@@ -88,7 +93,7 @@ inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, con
     const __m256d d2 =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
     const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ));
-    count = left_pack(j4, d2, mask, index, distance, count);
+    count = left_pack_indices(j4, mask, index, count);
   }
 #endif
   for (; k < m; ++k) {
@@ -96,12 +101,8 @@ inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, con
     const Real dx = xi - packed[4 * j], dy = yi - packed[4 * j + 1], dz = zi - packed[4 * j + 2];
     const Real d2 = dx * dx + dy * dy + dz * dz;
     index[count] = j;
-    distance[count] = d2;
     count += static_cast<std::size_t>(d2 < radius2);
   }
-  // Correctly rounded square roots, vectorised by Eigen (std::sqrt's errno keeps GCC scalar).
-  Eigen::Map<Eigen::ArrayXd> root(distance, static_cast<Eigen::Index>(count));
-  root = root.sqrt();
   return count;
 }
 
@@ -115,7 +116,7 @@ inline std::uint32_t filter_row_into(const NeighbourList& candidates, const Real
   out.offset[i] = cursor;
   const std::size_t count = filter_row(packed, packed[4 * i], packed[4 * i + 1], packed[4 * i + 2],
                                        candidates.index.data() + first, candidates.offset[i + 1] - first, radius2,
-                                       out.index.data() + cursor, out.distance.data() + cursor);
+                                       out.index.data() + cursor);
   out.row_end[i] = cursor + static_cast<std::uint32_t>(count);
   return out.row_end[i];
 }

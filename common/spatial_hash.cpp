@@ -94,6 +94,12 @@ void SpatialHash::renumber_to_sorted_order() {
   for (Index k = 0; k < n; ++k) sorted_[k] = k;
 }
 
+void SpatialHash::add_memory_usage(const std::string& prefix, MemoryUsage& out) const {
+  out.add(prefix + ".cell_start", cell_start_);
+  out.add(prefix + ".sorted", sorted_);
+  out.add(prefix + ".particle_cell", particle_cell_);
+}
+
 void SpatialHash::query_aabb(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const {
   for (int a = 0; a < 3; ++a)
     if (lo[a] > hi[a]) return;  // empty box (a NaN bound fails this test and is clamped below)
@@ -169,9 +175,6 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   constexpr Index kChunk = 1024;
   const Index chunks = (n + kChunk - 1) / kChunk;
   if (out.blocks_.size() < static_cast<std::size_t>(chunks)) out.blocks_.resize(chunks);
-  // Without distances, each row's squared distances go to a scratch row of its thread.
-  if (!distances && out.row_scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
-    out.row_scratch_.resize(omp_get_max_threads());
 
 #pragma omp parallel
   {
@@ -202,12 +205,10 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
           block.index.resize(grown);
           if (distances) block.distance.resize(grown);
         }
-        std::vector<Real>& scratch = distances ? block.distance : out.row_scratch_[omp_get_thread_num()];
-        if (!distances && scratch.size() < candidates + 4) scratch.resize(candidates + 1024);
         // d2 is summed as Eigen's squaredNorm() does, ((dx^2 + dy^2) + dz^2), so distances are
         // exactly |x_i - x_j|; the AVX2 path does the same operations four candidates at a time.
         Index* index = block.index.data() + used;
-        Real* d2s = distances ? block.distance.data() + used : scratch.data();
+        Real* d2s = distances ? block.distance.data() + used : nullptr;
         std::size_t count = 0;
         for (int r = 0; r < row_count; ++r) {
           int s = rows[r][0];
@@ -225,7 +226,8 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
             const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&order[s]));
             const int self = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(j4, vi)));
             const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ)) & ~self;
-            count = neighbour_filter::left_pack(j4, d2, mask, index, d2s, count);
+            count = distances ? neighbour_filter::left_pack(j4, d2, mask, index, d2s, count)
+                              : neighbour_filter::left_pack_indices(j4, mask, index, count);
           }
 #endif
           for (; s < last; ++s) {
@@ -233,7 +235,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
             const Real d2 = dx * dx + dy * dy + dz * dz;
             const Index j = order[s];
             index[count] = j;
-            d2s[count] = d2;
+            if (distances) d2s[count] = d2;
             count += static_cast<std::size_t>((d2 < radius2) & (j != i));
           }
         }
@@ -259,6 +261,19 @@ std::size_t NeighbourList::entries() const {
   return total;
 }
 
+void NeighbourList::add_memory_usage(const std::string& prefix, MemoryUsage& out) const {
+  out.add(prefix + ".offset", offset);
+  out.add(prefix + ".row_end", row_end);
+  out.add(prefix + ".index", index);
+  out.add(prefix + ".distance", distance);
+  std::size_t blocks = MemoryUsage::held(blocks_);
+  for (const Block& b : blocks_) blocks += MemoryUsage::held(b.index) + MemoryUsage::held(b.distance);
+  out.add(prefix + ".build_blocks", blocks);
+  std::size_t scratch = MemoryUsage::held(packed_);
+  for (const auto& g : gathered_) scratch += MemoryUsage::held(g);
+  out.add(prefix + ".build_scratch", scratch);
+}
+
 void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourList& out) {
   if (candidates.offset.size() != static_cast<std::size_t>(n) + 1 || !candidates.row_end.empty() ||
       candidates.index.size() != candidates.offset.back())
@@ -269,7 +284,7 @@ void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourLi
   // (resize keeps the capacity: this allocates only when the candidates outgrow every
   // earlier list)
   out.index.resize(candidates.index.size());
-  out.distance.resize(candidates.index.size());
+  std::vector<Real>().swap(out.distance);  // filtered rows keep no distances (filter_row)
 }
 
 void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Vec3>& positions, Real radius,
@@ -332,6 +347,11 @@ void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3
   built_at_ = positions;
   built_ = true;
   ++rebuilds_;
+}
+
+void SkinNeighbourLists::add_memory_usage(const std::string& prefix, MemoryUsage& out) const {
+  candidates_.add_memory_usage(prefix + ".candidates", out);
+  out.add(prefix + ".built_at", built_at_);
 }
 
 void SkinNeighbourLists::restore(const SpatialHash& hash, const std::vector<Vec3>& built_at, long rebuilds) {

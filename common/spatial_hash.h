@@ -15,6 +15,7 @@
 #include <array>
 #include <vector>
 
+#include "common/memory_usage.h"
 #include "common/types.h"
 
 namespace sph {
@@ -86,6 +87,8 @@ class SpatialHash {
   // the number of particles given to the last build().
   const std::vector<Index>& sorted_indices() const { return sorted_; }
 
+  void add_memory_usage(const std::string& prefix, MemoryUsage& out) const;
+
  private:
   Vec3 lo_ = Vec3::Zero();
   Real cell_size_ = 1;
@@ -108,7 +111,9 @@ struct NeighbourList {
   std::vector<std::uint32_t> offset;   // n + 1 entries: row starts (and, compressed, the end)
   std::vector<std::uint32_t> row_end;  // n entries for a filtered list, else empty
   std::vector<Index> index;
-  std::vector<Real> distance;  // |x_i - x_j| in scene units, same layout as index (empty: not kept)
+  // |x_i - x_j| in scene units, same layout as index; empty where not kept (the Verlet
+  // candidates and the filtered lists: their readers measure each pair from the positions).
+  std::vector<Real> distance;
 
   // Row ends: ends()[i] is where row i stops.
   const std::uint32_t* ends() const { return row_end.empty() ? offset.data() + 1 : row_end.data(); }
@@ -116,6 +121,9 @@ struct NeighbourList {
   std::size_t count(Index i) const { return end(i) - offset[i]; }
   // Entries in all rows (for a filtered list not index.size(), which has the gaps).
   std::size_t entries() const;
+
+  // The rows and the scratch kept between builds, under prefix + ".rows" and ".scratch".
+  void add_memory_usage(const std::string& prefix, MemoryUsage& out) const;
 
   // Scratch reused between builds (not part of the result). build_neighbour_list: positions
   // gathered into hash order (one array per coordinate), and one buffer per chunk of
@@ -130,7 +138,6 @@ struct NeighbourList {
   std::array<std::vector<Real>, 3> gathered_;
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
-  std::vector<std::vector<Real>> row_scratch_;  // per thread: a row's squared distances, when not kept
 };
 
 // One pass over the hash, parallel over particles with OpenMP: the rows of each chunk of
@@ -145,8 +152,8 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
                           NeighbourList& out, bool distances = true);
 
 // The entries of `candidates` (a list over the same particles) that are closer than `radius`
-// at `positions`, with their distances |x_i - x_j| (the same bits as build_neighbour_list),
-// each row in the candidates' order and in place (see NeighbourList). Parallel like
+// at `positions` (the same test as build_neighbour_list), without distances, each row in the
+// candidates' order and in place (see NeighbourList). Parallel like
 // build_neighbour_list; the result does not depend on the thread count.
 // std::invalid_argument when the sizes disagree.
 void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Vec3>& positions, Real radius,
@@ -190,6 +197,8 @@ class SkinNeighbourLists {
   // `built_at`), so a resumed run filters the same rows in the same order.
   const std::vector<Vec3>& built_at() const { return built_ ? built_at_ : kNoPositions; }
   void restore(const SpatialHash& hash, const std::vector<Vec3>& built_at, long rebuilds);
+
+  void add_memory_usage(const std::string& prefix, MemoryUsage& out) const;
 
  private:
   Real radius_ = 0, skin_ = 0;

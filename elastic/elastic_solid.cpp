@@ -241,6 +241,46 @@ Real ElasticSolid::present_elastic_energy(const System& system) const {
   return sum;
 }
 
+void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
+  // Per pair: the pair, its kernel data and its visibility.
+  out.add("elastic.pairs", pairs_.pairs);
+  out.add("elastic.pair_kernel_data", pair_w_);
+  out.add("elastic.pair_kernel_data", pair_dw_);
+  out.add("elastic.pair_kernel_data", pair_hourglass_);
+  out.add("elastic.visibility", visibility_);
+  // Per list entry (each pair twice): the lists and what the sweeps read.
+  out.add("elastic.pair_lists", pairs_.offset);
+  out.add("elastic.pair_lists", pairs_.end);
+  out.add("elastic.pair_lists", pairs_.pair_ids);
+  out.add("elastic.pair_lists", pairs_.other_slot);
+  out.add("elastic.entry_kernel_data", entry_weight_);
+  out.add("elastic.entry_kernel_data", entry_gradient_);
+  out.add("elastic.entry_kernel_data", entry_hourglass_);
+  // Per slot.
+  out.add("elastic.slots", particle_);
+  out.add("elastic.slots", slot_of_);
+  out.add("elastic.slots", material_);
+  out.add("elastic.slots", volume_);
+  out.add("elastic.slots", mass_);
+  out.add("elastic.slots", support_);
+  out.add("elastic.slots", reference_pair_count_);
+  out.add("elastic.slots", overstretched_);
+  out.add("elastic.positions", reference_);
+  out.add("elastic.positions", reference4_);
+  out.add("elastic.positions", current_);
+  out.add("elastic.positions", velocity_);
+  out.add("elastic.reference_matrices", correction_);
+  out.add("elastic.reference_matrices", reference_projector_);
+  out.add("elastic.state_matrices", rotation_);
+  out.add("elastic.state_matrices", strain_);
+  out.add("elastic.state_matrices", stress_);
+  out.add("elastic.state_matrices", deformation_);
+  out.add("elastic.force_inputs", stress_term_);
+  out.add("elastic.force_inputs", hourglass_predictor_);
+  out.add("elastic.slots", damping_power_);
+  out.add("elastic.slots", strain_rate_);
+}
+
 void ElasticSolid::update_state(System& system) {
   const ParticleSet& p = system.particles();
   const Real scale = system.sim_scale();

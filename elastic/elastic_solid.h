@@ -38,6 +38,7 @@ class ElasticSolid : public Extension {
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
+  void add_memory_usage(MemoryUsage& out) const override;
   // Every array below but the materials' parameters (fixed by the scene).
   void save_state(StateWriter& out) const override { fields(out, *this); }
   void load_state(StateReader& in) override;

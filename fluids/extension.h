@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/memory_usage.h"
 #include "common/state_io.h"
 #include "common/types.h"
 
@@ -67,6 +68,9 @@ class Extension {
   // extension that keeps no such state needs neither.
   virtual void save_state(StateWriter&) const {}
   virtual void load_state(StateReader&) {}
+
+  // The arrays the extension holds (System::memory_usage), named "<module>.<array>".
+  virtual void add_memory_usage(MemoryUsage&) const {}
 
   virtual void add_statistics(const System&, StatisticsMap&) const {}
   virtual void add_frame_arrays(const System&, std::vector<ExtensionArray>&) const {}

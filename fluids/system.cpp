@@ -75,8 +75,13 @@ System::System(SystemSetup setup)
     limit_names_.viscosity.push_back("viscosity of " + m.name);
   }
   for (const auto& c : scene_.colliders) limit_names_.collider.push_back("collider " + c.name);
-  update_neighbourhoods(false);  // so the initial state (frame 0) has its densities and neighbours
-  if (pressure_active_) compute_density_pressure();
+  // The initial state (frame 0) with its densities and neighbours. A scene without SPH
+  // pressure builds no lists here: unless an extension reads them (then every step builds
+  // them), they would be held, never used, for the whole run.
+  if (pressure_active_) {
+    update_neighbourhoods(false);
+    compute_density_pressure();
+  }
 }
 
 // Verlet lists: the candidates (within h + skin) are rebuilt only when a particle may have
@@ -171,6 +176,32 @@ void System::load_state(StateReader& in) {
   }
 }
 
+MemoryUsage System::memory_usage() const {
+  MemoryUsage out;
+  const ParticleSet& p = particles_;
+  out.add("particles.position", p.position);
+  out.add("particles.velocity", p.velocity);
+  out.add("particles.velocity_eval", p.velocity_eval);
+  out.add("particles.acceleration", p.acceleration);
+  out.add("particles.mass", p.mass);
+  out.add("particles.density", p.density);
+  out.add("particles.pressure", p.pressure);
+  out.add("particles.material", p.material);
+  out.add("particles.id", p.id);
+  out.add("particles.flags", p.flags);
+  for (const auto& [name, values] : p.attributes) out.add("particles.attributes", values);
+  out.add("handles", handle_of_);
+  out.add("handles", anchor_);
+  out.add("drains", drain_keep_);
+  hash_.add_memory_usage("hash", out);
+  skin_lists_.add_memory_usage("neighbours.verlet", out);
+  neighbours_.add_memory_usage("neighbours.within_h", out);
+  out.add("fluid_passes.force_input", force_input_);
+  out.add("fluid_passes.density_input", density_input_);
+  for (const auto& e : extensions_) e->add_memory_usage(out);
+  return out;
+}
+
 void System::add_extension(std::unique_ptr<Extension> extension) { extensions_.push_back(std::move(extension)); }
 
 void System::step() {
@@ -258,7 +289,6 @@ void System::density_pressure_pass() {
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
-  const Real* distance = neighbours_.distance.data();
   auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
   const Real scale = sim_scale(), h2 = smoothing_radius() * smoothing_radius();
   const Real image_bound = smoothing_radius() / scale * kImageBoundSlack;
@@ -273,8 +303,7 @@ void System::density_pressure_pass() {
     for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
       const Index j = index[k];
       if (!in_pressure(j)) continue;
-      const Real r = distance[k] * scale;
-      rho += weight(j) * poly6.value_r2(r * r);
+      rho += weight(j) * poly6.value_r2((p.position[i] - p.position[j]).squaredNorm() * scale * scale);
     }
     WallList near;
     const int walls = walls_near(i, near);
@@ -336,7 +365,6 @@ void System::force_pass() {
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
-  const Real* distance = neighbours_.distance.data();
   auto in_pressure = [&](Index j) { return kAllInPressure || materials_[p.material[j]].takes_part_in_pressure; };
 #pragma omp parallel for schedule(dynamic, 256)  // each particle writes only its own slots
   for (Index i = 0; i < n; ++i) {
@@ -359,31 +387,28 @@ void System::force_pass() {
         if (mu > 0) term += (mu * viscosity.laplacian(r)) * (vj - vi);
         a_sph += term * (p.mass[j] / (rhoi * p.density[j]));
       };
-      // Ordinary neighbours: the list has their distance already.
-      for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
-        const Index j = index[k];
-        if (!in_pressure(j)) continue;
-        const Real r = distance[k] * scale;
-        if (r >= h) continue;
-        add_pair(j, (xi - p.position[j]) * scale, r, p.velocity_eval[j]);
-      }
-      // Mirror images (of i itself and of its neighbours) across the walls within h.
-      auto add_image = [&](Index j, const Vec3& xj, const Vec3& vj) {
+      // Neighbour j at xj (itself or its mirror image), moving at vj.
+      auto add_neighbour = [&](Index j, const Vec3& xj, const Vec3& vj) {
         const Vec3 rij = (xi - xj) * scale;
         const Real r = rij.norm();
         if (r >= h) return;
         add_pair(j, rij, r, vj);
       };
+      for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
+        const Index j = index[k];
+        if (in_pressure(j)) add_neighbour(j, p.position[j], p.velocity_eval[j]);
+      }
+      // Mirror images (of i itself and of its neighbours) across the walls within h.
       WallList near;
       const int walls = walls_near(i, near);
       for (int w = 0; w < walls; ++w) {
         const Real di = near[w].distance(xi);
-        add_image(i, near[w].mirror(xi), near[w].mirror_velocity(vi));
+        add_neighbour(i, near[w].mirror(xi), near[w].mirror_velocity(vi));
         for (std::uint32_t k = offset[i]; k < ends[i]; ++k) {
           const Index j = index[k];
           if (!in_pressure(j)) continue;
           if (di + near[w].distance(p.position[j]) >= image_bound) continue;
-          add_image(j, near[w].mirror(p.position[j]), near[w].mirror_velocity(p.velocity_eval[j]));
+          add_neighbour(j, near[w].mirror(p.position[j]), near[w].mirror_velocity(p.velocity_eval[j]));
         }
       }
     }

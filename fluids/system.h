@@ -55,8 +55,10 @@ class System {
   const std::vector<MaterialInfo>& materials() const { return materials_; }
   // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()).
   const SpatialHash& hash() const { return hash_; }
-  // This step's neighbours within h (strictly), with distances, at the positions the step
+  // This step's neighbours within h (strictly), indices only, at the positions the step
   // started from; each row in a deterministic order that does not depend on the thread count.
+  // Empty (no rows) in a scene where nothing reads them: no SPH pressure, no extension that
+  // needs_neighbours().
   const NeighbourList& neighbours() const { return neighbours_; }
   const SkinNeighbourLists& skin_lists() const { return skin_lists_; }
   const std::vector<std::unique_ptr<Extension>>& extensions() const { return extensions_; }
@@ -112,6 +114,10 @@ class System {
   // system steps on with the same bits as the one that was saved.
   void save_state(StateWriter& out) const;
   void load_state(StateReader& in);
+
+  // What the system's arrays hold (their capacity), by name: the particles, the hash, the
+  // neighbour lists, the passes' packed inputs, then each extension's ("elastic.", ...).
+  MemoryUsage memory_usage() const;
 
  private:
   void update_neighbourhoods(bool may_reorder);

@@ -52,16 +52,13 @@ struct NearWalls {
   }
 };
 // Four neighbours: entries k .. k + 3 of the list, or, for a row's last 1 to 3, copies
-// padded with particle i at distance `pad`; `live` masks the lanes that are entries.
+// padded with particle i itself; `live` masks the lanes that are entries.
 struct Quad {
   const Index* j;
-  const Real* r;
   __m256d live;
   alignas(32) Index tail_j[4];
-  alignas(32) double tail_r[4];
-  void at(const Index* index, const Real* distance, std::uint32_t k, std::uint32_t end, Index i, Real pad) {
+  void at(const Index* index, std::uint32_t k, std::uint32_t end, Index i) {
     j = index + k;
-    r = distance + k;
     if (k + 4 <= end) {
       live = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
       return;
@@ -70,11 +67,9 @@ struct Quad {
     for (std::uint32_t l = 0; l < 4; ++l) {
       mask[l] = k + l < end ? -1 : 0;
       tail_j[l] = k + l < end ? index[k + l] : i;
-      tail_r[l] = k + l < end ? distance[k + l] : pad;
     }
     live = _mm256_castsi256_pd(_mm256_load_si256(reinterpret_cast<const __m256i*>(mask)));
     j = tail_j;
-    r = tail_r;
   }
 };
 }  // namespace
@@ -97,7 +92,6 @@ void System::uniform_fluid_density() {
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
-  const Real* distance = neighbours_.distance.data();
   density_input_.resize(n);
   DensityInput* in = density_input_.data();
   static_assert(sizeof(DensityInput) == 4 * sizeof(Real), "filter_row reads x, y, z of particle j at 4j");
@@ -127,12 +121,15 @@ void System::uniform_fluid_density() {
       const std::uint32_t end = ends[i];
       Quad q;
       for (std::uint32_t k = offset[i]; k < end; k += 4) {
-        q.at(index, distance, k, end, i, 2 * h / scale);
+        q.at(index, k, end, i);
         __m256d c[4];  // x, y, z, m of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
                    _mm256_load_pd(&in[q.j[3]].x), c);
-        const __m256d r = _mm256_mul_pd(_mm256_loadu_pd(q.r), vscale);
-        add(_mm256_mul_pd(r, r), c[3], q.live);
+        // |x_i - x_j|^2 in scene units, as squaredNorm() sums it, then scaled to metres (as
+        // the scalar pass and the images below).
+        const __m256d dx = _mm256_sub_pd(vxi, c[0]), dy = _mm256_sub_pd(vyi, c[1]), dz = _mm256_sub_pd(vzi, c[2]);
+        const __m256d s2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+        add(_mm256_mul_pd(_mm256_mul_pd(s2, vscale), vscale), c[3], q.live);
         for (int w = 0; w < walls; ++w) {
           const WallLanes& wl = wall_lanes[w];
           const __m256d dj = wl.distance(c[0], c[1], c[2]);
@@ -178,7 +175,6 @@ void System::uniform_fluid_forces() {
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
-  const Real* distance = neighbours_.distance.data();
   force_input_.resize(n);
   ForceInput* in = force_input_.data();
 #pragma omp parallel
@@ -232,15 +228,20 @@ void System::uniform_fluid_forces() {
       const std::uint32_t end = ends[i];
       Quad q;
       for (std::uint32_t k = offset[i]; k < end; k += 4) {
-        q.at(index, distance, k, end, i, 2 * h / scale);
+        q.at(index, k, end, i);
         __m256d c[8];  // x, y, z, vx, vy, vz, pressure, mass / density of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
                    _mm256_load_pd(&in[q.j[3]].x), c);
         transpose4(_mm256_load_pd(&in[q.j[0]].vy), _mm256_load_pd(&in[q.j[1]].vy), _mm256_load_pd(&in[q.j[2]].vy),
                    _mm256_load_pd(&in[q.j[3]].vy), c + 4);
-        const __m256d r = _mm256_mul_pd(_mm256_loadu_pd(q.r), vscale);
-        add(_mm256_mul_pd(_mm256_sub_pd(vxi, c[0]), vscale), _mm256_mul_pd(_mm256_sub_pd(vyi, c[1]), vscale),
-            _mm256_mul_pd(_mm256_sub_pd(vzi, c[2]), vscale), r, c[3], c[4], c[5], c[6], c[7], q.live);
+        // rij = (x_i - x_j) in metres and r = |rij|, as rij.norm() computes it (the scalar pass
+        // and the images below do the same). The padding lanes (i itself) give r = 0: no term.
+        const __m256d rx = _mm256_mul_pd(_mm256_sub_pd(vxi, c[0]), vscale);
+        const __m256d ry = _mm256_mul_pd(_mm256_sub_pd(vyi, c[1]), vscale);
+        const __m256d rz = _mm256_mul_pd(_mm256_sub_pd(vzi, c[2]), vscale);
+        const __m256d r =
+            _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz)));
+        add(rx, ry, rz, r, c[3], c[4], c[5], c[6], c[7], q.live);
         for (int w = 0; w < walls; ++w) {  // mirror images of the four across the walls near i
           const WallLanes& wl = wall_lanes[w];
           const __m256d dj = wl.distance(c[0], c[1], c[2]);

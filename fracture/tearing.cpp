@@ -343,6 +343,34 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
   }
 }
 
+void Tearing::add_memory_usage(MemoryUsage& out) const {
+  out.add("tearing.control_maps", rigidity_);
+  out.add("tearing.control_maps", threshold_);
+  out.add("tearing.fibres", fibre_material_);
+  out.add("tearing.fibres", theta_);
+  out.add("tearing.fibres", phi_);
+  out.add("tearing.fibres", penalty_);
+  out.add("tearing.fibres", tau_along_);
+  out.add("tearing.fibres", tau_across_);
+  out.add("tearing.fibres", mean_rate_);
+  out.add("tearing.crack_criterion", opening_until_);
+  out.add("tearing.crack_criterion", candidate_);
+  out.add("tearing.crack_criterion", seeds_);
+  out.add("tearing.crack_criterion", principal_);
+  out.add("tearing.crack_criterion", plane_);
+  std::size_t disks = MemoryUsage::held(pending_) + MemoryUsage::held(growing_);
+  for (const auto* list : {&pending_, &growing_})
+    for (const GrowingDisk& d : *list) disks += MemoryUsage::held(d.given);
+  out.add("tearing.disks", disks);
+  out.add("tearing.records", finished_);
+  out.add("tearing.records", breaks_);
+  std::size_t scratch = MemoryUsage::held(grow_results_) + MemoryUsage::held(grow_scratch_) + MemoryUsage::held(by_cut_);
+  for (const GrowResult& r : grow_results_) scratch += MemoryUsage::held(r.increments) + MemoryUsage::held(r.opening);
+  for (const GrowScratch& g : grow_scratch_)
+    scratch += MemoryUsage::held(g.query) + MemoryUsage::held(g.candidates) + MemoryUsage::held(g.pair_stamp);
+  out.add("tearing.scratch", scratch);
+}
+
 void Tearing::update_topology(System& system) {
   const Real t0 = system.time(), t1 = system.time() + system.dt();
   if (!fibre_material_.empty()) update_fibres(system.dt());

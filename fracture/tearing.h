@@ -54,6 +54,7 @@ class Tearing : public Extension {
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;
   void add_frame_arrays(const System& system, std::vector<ExtensionArray>& out) const override;
+  void add_memory_usage(MemoryUsage& out) const override;
   // The per-particle maps and fibres, the disks pending and growing, the records not yet
   // taken, the breaks and the counters; the parameters and the cut schedule come from the
   // scene.

@@ -118,6 +118,7 @@ int run_bench(const BenchOptions& o, bool& line_open) {
   }
 
   std::printf("%s\n\n%s", bench::machine_line(machine).c_str(), bench::format_table(results).c_str());
+  if (o.memory) std::printf("\n%s", bench::format_memory_table(results).c_str());
   if (!o.json_path.empty()) {
     const nlohmann::json options = {{"command", o.command_line},
                                     {"cases", o.cases},

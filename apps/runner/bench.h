@@ -1,4 +1,4 @@
-// `sph bench [--json FILE] [--cases REGEX] [--threads LIST] [--steps N] [--quick]`: the fixed
+// `sph bench [--json FILE] [--cases REGEX] [--threads LIST] [--steps N] [--quick] [--memory]`: the fixed
 // cases of runner/bench_cases.h, each at each thread count in a child process of its own;
 // ms per step (median and spread), ns per particle-step, the phases, peak memory per
 // particle and the speed-up over 1 thread, as a table and as JSON (docs/performance.md).
@@ -16,6 +16,7 @@ struct BenchOptions {
   std::optional<long> steps;    // timed steps of every case (default: each case's own)
   bool quick = false;           // few steps; without --cases, the light subset
   bool list = false;            // print the cases and run nothing
+  bool memory = false;          // also print the arrays' bytes per particle (format_memory_table)
   std::string root;             // source tree holding the scenes ("" -> the one this binary was built from)
   std::string command_line;     // recorded in the JSON
 };

@@ -94,6 +94,8 @@ CaseRun run_case(const BenchCase& c, const std::string& root, int threads, long 
   r.timed_steps = timed;
   r.peak_bytes = std::max(0.0, proc_status_bytes("VmHWM") - rss_before);
   r.resident_bytes = std::max(0.0, proc_status_bytes("VmRSS") - rss_before);
+  const MemoryUsage held = system->memory_usage();
+  for (const auto& [name, bytes] : held.parts()) r.held_bytes[name] = static_cast<double>(bytes);
 
   // Timings of a run that blew up would measure NaN arithmetic, not the solver.
   for (const Vec3& x : p.position)

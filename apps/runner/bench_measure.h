@@ -44,9 +44,12 @@ struct CaseRun {
   // without the transients of building it (memory the allocator kept counts as held).
   double resident_bytes = 0;
   double load_average = 0;  // the machine's 1-minute load when the run started (the cores are shared)
+  // What the system's arrays hold at the end of the timed steps, by name
+  // (System::memory_usage): where the resident bytes go.
+  std::map<std::string, double> held_bytes;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CaseRun, threads, particles, particles_by_material, warmup_steps, timed_steps,
-                                   step_ms, phase_ms, build_s, peak_bytes, resident_bytes, load_average)
+                                   step_ms, phase_ms, build_s, peak_bytes, resident_bytes, load_average, held_bytes)
 
 // Builds case `c` from the source tree `root` and runs `warmup` then `timed` steps on
 // `threads` OpenMP threads, in a forked child. The calling process must not have used OpenMP

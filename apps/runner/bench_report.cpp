@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -67,6 +68,33 @@ std::string utc_now() {
   return s;
 }
 
+// A Markdown table with its columns padded to line up: the first column (names) left,
+// the others (numbers) right.
+std::string markdown_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+  std::vector<std::size_t> width(header.size());
+  for (std::size_t c = 0; c < header.size(); ++c) {
+    width[c] = header[c].size();
+    for (const auto& row : rows) width[c] = std::max(width[c], row[c].size());
+  }
+  std::ostringstream out;
+  auto line = [&](const std::vector<std::string>& cells) {
+    out << "|";
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      // Text left, numbers right, as they read best.
+      const std::string pad(width[c] - cells[c].size(), ' ');
+      out << ' ' << (c == 0 ? cells[c] + pad : pad + cells[c]) << " |";
+    }
+    out << "\n";
+  };
+  line(header);
+  out << "|";
+  for (std::size_t c = 0; c < header.size(); ++c)  // ":--" left-aligns the case names, "--:" the numbers right
+    out << (c == 0 ? ":" : "") << std::string(width[c] + 1, '-') << (c == 0 ? "" : ":") << "|";
+  out << "\n";
+  for (const auto& row : rows) line(row);
+  return out.str();
+}
+
 }  // namespace
 
 const CaseRun& speedup_base(const CaseResult& r) {
@@ -123,28 +151,43 @@ std::string format_table(const std::vector<CaseResult>& results) {
                       ms_text(p.integrate, true), ms_text(p.emit, true), count_text(bytes_per_particle(run)), speedup});
     }
   }
-  std::vector<std::size_t> width(header.size());
-  for (std::size_t c = 0; c < header.size(); ++c) {
-    width[c] = header[c].size();
-    for (const auto& row : rows) width[c] = std::max(width[c], row[c].size());
-  }
-  std::ostringstream out;
-  auto line = [&](const std::vector<std::string>& cells) {
-    out << "|";
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-      // Text left, numbers right, as they read best.
-      const std::string pad(width[c] - cells[c].size(), ' ');
-      out << ' ' << (c == 0 ? cells[c] + pad : pad + cells[c]) << " |";
+  return markdown_table(header, rows);
+}
+
+std::string format_memory_table(const std::vector<CaseResult>& results) {
+  std::vector<std::string> header = {"array (bytes per particle)"};
+  std::vector<const CaseRun*> runs;
+  std::map<std::string, std::vector<double>> per_particle;  // name -> one value per case
+  for (const CaseResult& r : results) {
+    const CaseRun& run = *std::max_element(r.runs.begin(), r.runs.end(),
+                                           [](const CaseRun& a, const CaseRun& b) { return a.threads < b.threads; });
+    header.push_back(r.bench_case->name + " (" + std::to_string(run.threads) + "t)");
+    for (const auto& [name, bytes] : run.held_bytes) {
+      std::vector<double>& row = per_particle[name];
+      row.resize(results.size(), 0.0);
+      row[runs.size()] = run.particles > 0 ? bytes / static_cast<double>(run.particles) : 0;
     }
-    out << "\n";
-  };
-  line(header);
-  out << "|";
-  for (std::size_t c = 0; c < header.size(); ++c)  // ":--" left-aligns the case names, "--:" the numbers right
-    out << (c == 0 ? ":" : "") << std::string(width[c] + 1, '-') << (c == 0 ? "" : ":") << "|";
-  out << "\n";
-  for (const auto& row : rows) line(row);
-  return out.str();
+    runs.push_back(&run);
+  }
+  std::vector<std::vector<std::string>> rows;
+  std::vector<double> sum(runs.size(), 0.0);
+  for (auto& [name, values] : per_particle) {
+    values.resize(runs.size(), 0.0);
+    if (*std::max_element(values.begin(), values.end()) < 0.5) continue;
+    std::vector<std::string> row = {name};
+    for (std::size_t c = 0; c < values.size(); ++c) row.push_back(values[c] < 0.5 ? "-" : count_text(values[c]));
+    rows.push_back(row);
+  }
+  std::vector<std::string> total = {"all arrays"}, peak = {"peak resident growth"};
+  for (std::size_t c = 0; c < runs.size(); ++c) {
+    double all = 0;
+    for (const auto& [name, values] : per_particle) all += values[c];
+    total.push_back(count_text(all));
+    peak.push_back(count_text(bytes_per_particle(*runs[c])));
+  }
+  rows.push_back(total);
+  rows.push_back(peak);
+  return markdown_table(header, rows);
 }
 
 nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann::json& machine,
@@ -168,6 +211,7 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
                       {"peak_bytes", run.peak_bytes},
                       {"bytes_per_particle", bytes_per_particle(run)},
                       {"resident_bytes", run.resident_bytes},
+                      {"held_bytes", run.held_bytes},
                       {"resident_bytes_per_particle",
                        run.particles > 0 ? run.resident_bytes / static_cast<double>(run.particles) : 0.0},
                       {"build_s", run.build_s},

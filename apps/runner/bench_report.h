@@ -29,6 +29,12 @@ std::string machine_line(const nlohmann::json& machine);
 // A Markdown table, one row per case and thread count, columns padded to line up.
 std::string format_table(const std::vector<CaseResult>& results);
 
+// Where the bytes per particle go: one row per array name (System::memory_usage) and one
+// column per case (its run with the most threads), in bytes per particle; then their sum,
+// and the peak resident growth the main table shows. Arrays under 0.5 bytes per particle in
+// every case are left out.
+std::string format_memory_table(const std::vector<CaseResult>& results);
+
 // The --json document: machine, build (as summary.json), date, options and every case.
 nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann::json& machine,
                           const nlohmann::json& options);

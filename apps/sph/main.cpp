@@ -134,6 +134,7 @@ int main(int argc, char** argv) {
                               ->check(CLI::Range(1L, 100000000L));
   bench_cmd->add_flag("--quick", bench.quick, "few steps; without --cases, a light subset (for tests)");
   bench_cmd->add_flag("--list", bench.list, "list the cases and run nothing");
+  bench_cmd->add_flag("--memory", bench.memory, "also print where the bytes per particle go, array by array");
   bench_cmd->add_option("--root", bench.root, "source tree with the cases' scenes (default: the one sph was built from)");
 
   sph::study::StudyOptions study;

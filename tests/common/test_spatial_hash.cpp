@@ -344,7 +344,7 @@ TEST(SpatialHash, NeighbourListRejectsMismatchedInput) {
 // --- Verlet (skin) lists ---
 
 // Sets (sorted) of the neighbours within `radius`, by brute force, and of a list's rows;
-// the list's distances must be |x_i - x_j| exactly.
+// a list that keeps distances must have |x_i - x_j| exactly (filtered lists keep none).
 std::vector<std::vector<Index>> brute_force_sets(const std::vector<Vec3>& x, Real radius) {
   const Index n = static_cast<Index>(x.size());
   std::vector<std::vector<Index>> result(n);
@@ -364,10 +364,11 @@ void expect_same_sets(const NeighbourList& list, const std::vector<Vec3>& x, Rea
     for (Index i = 0; i < static_cast<Index>(x.size()); ++i)
       ASSERT_LE(list.end(i), list.offset[i + 1]) << "particle " << i;
   }
-  ASSERT_EQ(list.distance.size(), list.index.size());
+  if (list.row_end.empty()) ASSERT_EQ(list.distance.size(), list.index.size());
+  else ASSERT_TRUE(list.distance.empty());
   for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
     std::vector<Index> got(list.index.begin() + list.offset[i], list.index.begin() + list.end(i));
-    for (std::uint32_t k = list.offset[i]; k < list.end(i); ++k)
+    for (std::uint32_t k = list.offset[i]; k < list.end(i) && !list.distance.empty(); ++k)
       ASSERT_EQ(list.distance[k], (x[i] - x[list.index[k]]).norm()) << "particle " << i;
     std::sort(got.begin(), got.end());
     ASSERT_EQ(got, expected[i]) << "particle " << i;
@@ -508,14 +509,12 @@ TEST(SkinNeighbourLists, FilterSameWithOneAndTwoThreadsAndKeepsCandidateOrder) {
   omp_set_num_threads(saved);
   EXPECT_EQ(lists[0].offset, lists[1].offset);
   EXPECT_EQ(lists[0].row_end, lists[1].row_end);
-  // Each row is the candidates' row with the entries at radius or beyond taken out, with
-  // the same bits whatever the thread count (the slots past a row's end are not compared).
+  // Each row is the candidates' row with the entries at radius or beyond taken out, the
+  // same whatever the thread count (the slots past a row's end are not compared).
   const NeighbourList& c = s.lists.candidates();
   for (Index i = 0; i < static_cast<Index>(x.size()); ++i)
-    for (std::uint32_t k = lists[0].offset[i]; k < lists[0].end(i); ++k) {
-      ASSERT_EQ(lists[0].index[k], lists[1].index[k]);
-      ASSERT_EQ(lists[0].distance[k], lists[1].distance[k]);
-    }
+    for (std::uint32_t k = lists[0].offset[i]; k < lists[0].end(i); ++k) ASSERT_EQ(lists[0].index[k], lists[1].index[k]);
+  EXPECT_TRUE(lists[0].distance.empty());
   for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
     std::vector<Index> expected;
     for (std::uint32_t k = c.offset[i]; k < c.offset[i + 1]; ++k)
