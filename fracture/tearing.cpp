@@ -364,7 +364,9 @@ void Tearing::add_memory_usage(MemoryUsage& out) const {
   out.add("tearing.disks", disks);
   out.add("tearing.records", finished_);
   out.add("tearing.records", breaks_);
-  std::size_t scratch = MemoryUsage::held(grow_results_) + MemoryUsage::held(grow_scratch_) + MemoryUsage::held(by_cut_);
+  std::size_t scratch = MemoryUsage::held(grow_results_) + MemoryUsage::held(grow_scratch_) + MemoryUsage::held(by_cut_) +
+                        MemoryUsage::held(step_increments_) + MemoryUsage::held(step_first_) +
+                        MemoryUsage::held(step_dropped_) + MemoryUsage::held(step_still_);
   for (const GrowResult& r : grow_results_) scratch += MemoryUsage::held(r.increments) + MemoryUsage::held(r.opening);
   for (const GrowScratch& g : grow_scratch_)
     scratch += MemoryUsage::held(g.query) + MemoryUsage::held(g.candidates) + MemoryUsage::held(g.pair_stamp);
@@ -383,8 +385,12 @@ void Tearing::update_topology(System& system) {
   // before A changes, and the particles each disk reached are marked as opening.
   const Index disks = static_cast<Index>(growing_.size());
   const long step = system.step_count();
-  std::vector<std::pair<Index, Real>> increments;
-  std::vector<std::size_t> first(disks + 1, 0);
+  // (Member scratch, cleared: a step allocates nothing unless its disks find more pairs
+  // than an earlier step's did.)
+  std::vector<std::pair<Index, Real>>& increments = step_increments_;
+  std::vector<std::size_t>& first = step_first_;
+  increments.clear();
+  first.assign(disks + 1, 0);
   if (grow_results_.size() < static_cast<std::size_t>(disks)) grow_results_.resize(disks);
   if (grow_scratch_.size() < static_cast<std::size_t>(omp_get_max_threads())) grow_scratch_.resize(omp_get_max_threads());
 #pragma omp parallel for schedule(dynamic, 1) if (disks > 8)
@@ -398,8 +404,8 @@ void Tearing::update_topology(System& system) {
   }
   first[disks] = increments.size();
   const auto dropped_pairs = elastic_->change_visibility(increments, elastic_->overstretched_pairs());
-  std::vector<Index> dropped;
-  dropped.reserve(dropped_pairs.size());
+  std::vector<Index>& dropped = step_dropped_;
+  dropped.clear();
   // The pairs a cut (no seeding particle) reached this step, sorted, to tell its breaks apart.
   by_cut_.clear();
   for (Index k = 0; k < disks; ++k)
@@ -414,7 +420,8 @@ void Tearing::update_topology(System& system) {
                        std::binary_search(by_cut_.begin(), by_cut_.end(), d.id)});
   }
 
-  std::vector<GrowingDisk> still;
+  std::vector<GrowingDisk>& still = step_still_;
+  still.clear();
   for (std::size_t k = 0; k < growing_.size(); ++k) {
     GrowingDisk& d = growing_[k];
     for (std::size_t m = first[k]; m < first[k + 1]; ++m)

@@ -191,6 +191,10 @@ class Tearing : public Extension {
   std::vector<Real> principal_;           // per slot: largest principal stress of candidates
   std::vector<CrackPlane> plane_;         // per slot: the plane a candidate would crack on
   std::vector<Index> by_cut_;             // this step: pair ids a cut disk reached, sorted
+  std::vector<std::pair<Index, Real>> step_increments_;  // this step: every disk's increments, in disk order
+  std::vector<std::size_t> step_first_;   // this step: where each disk's increments start
+  std::vector<Index> step_dropped_;       // this step: the pairs dropped, ascending
+  std::vector<GrowingDisk> step_still_;   // this step: the disks still growing
 };
 
 }  // namespace sph
