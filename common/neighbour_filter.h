@@ -71,7 +71,7 @@ inline std::size_t left_pack(__m128i j4, __m256d d2, int mask, Index* index, Rea
 // d2 = ((dx^2 + dy^2) + dz^2) as Eigen's squaredNorm() sums it: a pair is kept exactly
 // when (x_i - x_j).squaredNorm() < radius2. No distance is kept: the passes that read the
 // rows measure each pair again from the positions they load anyway (one load of 8 bytes
-// per slot less, and the list half the size).
+// per slot less, and the list a third of its size).
 inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, const Index* cj, std::uint32_t m,
                               Real radius2, Index* index) {
   std::size_t count = 0;

@@ -29,7 +29,7 @@ System::System(SystemSetup setup)
       spiky_(scene_.solver.smoothing_radius),
       viscosity_(scene_.solver.smoothing_radius) {
   if (handle_of_.size() != particles_.size()) handle_of_.assign(particles_.size(), -1);
-  anchor_ = particles_.position;
+  if (!scene_.handles.empty()) anchor_ = particles_.position;  // (only handles read anchors)
   const Real h_scene = scene_.solver.smoothing_radius / scene_.units.sim_scale;
   skin_lists_.configure(h_scene, kSkinFraction * h_scene);
   hash_.configure(scene_.domain.min, scene_.domain.max, skin_lists_.candidate_radius());
@@ -128,10 +128,10 @@ void System::reorder_particles() {
   for (Index k = 0; k < n; ++k) old_to_new[new_to_old[k]] = k;
   particles_.permute(new_to_old);
   std::vector<std::int32_t> handle_of(n);
-  std::vector<Vec3> anchor(n);
+  std::vector<Vec3> anchor(anchor_.empty() ? 0 : n);
   for (Index k = 0; k < n; ++k) {
     handle_of[k] = handle_of_[new_to_old[k]];
-    anchor[k] = anchor_[new_to_old[k]];
+    if (!anchor_.empty()) anchor[k] = anchor_[new_to_old[k]];
   }
   handle_of_.swap(handle_of);
   anchor_.swap(anchor);
@@ -508,7 +508,7 @@ void System::emit() {
       particles_.add(x, em.speed * d, emitter_mass_[e], mat);
       exchanged_energy_ += emitter_mass_[e] * (0.5 * em.speed * em.speed - scene_.solver.gravity.dot(x * sim_scale()));
       handle_of_.push_back(-1);
-      anchor_.push_back(x);
+      if (!scene_.handles.empty()) anchor_.push_back(x);
       ++emitted_;
     }
   }
@@ -550,11 +550,11 @@ void System::particles_changed(const std::vector<Index>& old_to_new) {
       continue;
     }
     handle_of_[w] = handle_of_[r];
-    anchor_[w] = anchor_[r];
+    if (!anchor_.empty()) anchor_[w] = anchor_[r];
     ++w;
   }
   handle_of_.resize(w);
-  anchor_.resize(w);
+  if (!anchor_.empty()) anchor_.resize(w);
   for (auto& e : extensions_) e->on_particles_changed(old_to_new, particles_.size());
 }
 

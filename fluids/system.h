@@ -85,7 +85,8 @@ class System {
 
   long particles_emitted() const { return emitted_; }
   long particles_drained() const { return drained_; }
-  // Anchor (start) position of every particle of a handle, scene units.
+  // Anchor (start) position of every particle, for the handles' particles to follow their
+  // paths from, scene units; empty in a scene without handles.
   const std::vector<Vec3>& handle_anchor() const { return anchor_; }
   const std::vector<std::int32_t>& handle_of() const { return handle_of_; }
 

@@ -92,8 +92,10 @@ CaseRun run_case(const BenchCase& c, const std::string& root, int threads, long 
   r.step_ms = spread_of(step_ms);
   r.warmup_steps = warmup;
   r.timed_steps = timed;
-  r.peak_bytes = std::max(0.0, proc_status_bytes("VmHWM") - rss_before);
+  // The resident set first: the peak, read after it, is at least what it was (the kernel
+  // reports the peak as at least the present resident set), whatever reading them allocates.
   r.resident_bytes = std::max(0.0, proc_status_bytes("VmRSS") - rss_before);
+  r.peak_bytes = std::max(0.0, proc_status_bytes("VmHWM") - rss_before);
   const MemoryUsage held = system->memory_usage();
   for (const auto& [name, bytes] : held.parts()) r.held_bytes[name] = static_cast<double>(bytes);
 
