@@ -116,6 +116,7 @@ io::Frame make_frame(const System& s) {
   io::FrameArray mat{"material", 1, true, {}, std::vector<std::int64_t>(p.material.begin(), p.material.end())};
   f.arrays.push_back(std::move(mat));
   // Neighbours within h (wall images not counted): tells full kernel support from a surface.
+  // All 0 in a scene where no pass reads neighbour lists (System::neighbours() is empty).
   io::FrameArray nbrs{"neighbours", 1, true, {}, std::vector<std::int64_t>(n, 0)};
   if (s.neighbours().offset.size() == n + 1)
     for (std::size_t i = 0; i < n; ++i) nbrs.ints[i] = s.neighbours().count(static_cast<Index>(i));

@@ -108,10 +108,17 @@ TEST(Bench, QuickRunWritesTheTableAndAConsistentJson) {
 TEST(Bench, CasesAndStepsCanBeChosen) {
   TempDir dir("bench_cases");
   const std::string file = (dir.path / "b.json").string();
-  const auto r = run_sph("bench --quick --cases 'scaling/10k$' --threads 2 --steps 3 --json " + file);
+  const auto r = run_sph("bench --quick --cases 'scaling/10k$' --threads 2 --steps 3 --memory --json " + file);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const json j = json::parse(read_text(file));
   ASSERT_EQ(j["cases"].size(), 1u);
+  // --memory: the arrays' table after the main one; the JSON holds the same bytes, each
+  // array at least what its contents need (10,000 positions of 24 bytes).
+  EXPECT_NE(r.out.find("| particles.position "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| all arrays "), std::string::npos) << r.out;
+  const json& held = j["cases"][0]["runs"][0]["held_bytes"];
+  EXPECT_GE(held["particles.position"].get<double>(), 10000 * 24.0);
+  EXPECT_GE(held["neighbours.within_h.index"].get<double>(), 10000 * 10 * 4.0);  // a dam break: > 10 neighbours each
   EXPECT_EQ(j["cases"][0]["name"], "dam_break_scaling/10k");
   EXPECT_EQ(j["cases"][0]["timed_steps"], 3);
   EXPECT_EQ(j["cases"][0]["speedup_base_threads"], 2);  // no 1-thread run: relative to the fewest threads
