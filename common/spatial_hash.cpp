@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -115,7 +116,8 @@ namespace {
 // Inside a parallel region, after every chunk of kChunk consecutive particles has filled its
 // block (rows ending at offset[i + 1] within the block): places the blocks one after the
 // other in chunk order, so the list does not depend on which thread filled which block.
-void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool distances, bool& too_many) {
+void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool distances, const Index* staging,
+                        bool& too_many) {
   const Index chunks = (n + chunk_size - 1) / chunk_size;
 #pragma omp single
   {
@@ -139,7 +141,8 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool dist
     const std::uint32_t base = static_cast<std::uint32_t>(block.base);
     const Index begin = chunk * chunk_size, end = std::min<Index>(n, begin + chunk_size);
     for (Index i = begin; i < end; ++i) out.offset[i + 1] += base;
-    std::copy_n(block.index.begin(), block.used, out.index.begin() + base);
+    const Index* rows = block.staged != NeighbourList::Block::kNotStaged ? staging + block.staged : block.index.data();
+    std::copy_n(rows, block.used, out.index.begin() + base);
     if (distances) std::copy_n(block.distance.begin(), block.used, out.distance.begin() + base);
   }
 }
@@ -148,7 +151,7 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool dist
 
 
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
-                          NeighbourList& out, bool distances) {
+                          NeighbourList& out, bool distances, std::vector<Index>* staging) {
   const std::vector<Index>& order = hash.sorted_indices();
   if (order.size() != positions.size())
     throw std::invalid_argument("build_neighbour_list: the hash was built from another particle set");
@@ -175,6 +178,14 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   constexpr Index kChunk = 1024;
   const Index chunks = (n + kChunk - 1) / kChunk;
   if (out.blocks_.size() < static_cast<std::size_t>(chunks)) out.blocks_.resize(chunks);
+  // With a staging area, each chunk writes its rows straight into a part of `staging` (its
+  // whole capacity; first come, first placed) sized from the chunk's rows at the last build
+  // with some slack; a chunk that outgrows its part, or finds no room, moves to a block of
+  // its own for this build. The blocks then hold nothing between builds; the rows reach
+  // `index` in chunk order all the same.
+  const bool staged = staging != nullptr && !distances;
+  std::atomic<std::size_t> staging_used{0};
+  if (staged) staging->resize(staging->capacity());  // (no allocation)
 
 #pragma omp parallel
   {
@@ -192,6 +203,14 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
 #pragma omp for schedule(dynamic)
     for (Index chunk = 0; chunk < chunks; ++chunk) {
       NeighbourList::Block& block = out.blocks_[chunk];
+      Index* stage = nullptr;  // this chunk's part of the staging area, `room` entries; else its block
+      std::size_t room = 0;
+      block.staged = NeighbourList::Block::kNotStaged;
+      if (staged) {
+        const std::size_t want = block.used + block.used / 16 + 512;  // block.used: the last build's
+        const std::size_t at = staging_used.fetch_add(want);
+        if (at + want <= staging->size()) stage = staging->data() + at, room = want, block.staged = at;
+      }
       const Index begin = chunk * kChunk, end = std::min<Index>(n, begin + kChunk);
       std::size_t used = 0;
       std::array<std::array<int, 2>, 9> rows;
@@ -200,14 +219,20 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
         const int row_count = hash.candidate_rows(positions[i], rows);
         std::size_t candidates = 0;
         for (int r = 0; r < row_count; ++r) candidates += rows[r][1] - rows[r][0];
-        if (block.index.size() < used + candidates + 4) {  // + 4: left_pack's slack
+        if (stage && used + candidates + 4 > room) {  // + 4: left_pack's slack. Outgrown: to the block
+          block.index.resize(std::max<std::size_t>(2 * used, used + candidates + 1024));
+          std::copy_n(stage, used, block.index.begin());
+          stage = nullptr;
+          block.staged = NeighbourList::Block::kNotStaged;
+        }
+        if (!stage && block.index.size() < used + candidates + 4) {
           const std::size_t grown = std::max<std::size_t>(2 * block.index.size(), used + candidates + 1024);
           block.index.resize(grown);
           if (distances) block.distance.resize(grown);
         }
         // d2 is summed as Eigen's squaredNorm() does, ((dx^2 + dy^2) + dz^2), so distances are
         // exactly |x_i - x_j|; the AVX2 path does the same operations four candidates at a time.
-        Index* index = block.index.data() + used;
+        Index* index = (stage ? stage : block.index.data()) + used;
         Real* d2s = distances ? block.distance.data() + used : nullptr;
         std::size_t count = 0;
         for (int r = 0; r < row_count; ++r) {
@@ -249,7 +274,12 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
       }
       block.used = used;
     }  // (implicit barrier)
-    concatenate_blocks(out, n, kChunk, distances, too_many);
+    concatenate_blocks(out, n, kChunk, distances, staged ? staging->data() : nullptr, too_many);
+    // Staged, the blocks keep nothing between builds (one that overflowed, or one left by an
+    // earlier build without staging).
+#pragma omp for schedule(static)
+    for (Index chunk = 0; chunk < static_cast<Index>(out.blocks_.size()); ++chunk)
+      if (staged && out.blocks_[chunk].index.capacity() > 0) std::vector<Index>().swap(out.blocks_[chunk].index);
   }
   if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
 }
@@ -282,7 +312,9 @@ void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourLi
   out.offset[n] = candidates.offset[n];
   out.row_end.resize(n);
   // (resize keeps the capacity: this allocates only when the candidates outgrow every
-  // earlier list)
+  // earlier list, and then leaves an eighth more, which the next rebuild's staging uses)
+  if (out.index.capacity() < candidates.index.size())
+    out.index.reserve(candidates.index.size() + candidates.index.size() / 8);
   out.index.resize(candidates.index.size());
   std::vector<Real>().swap(out.distance);  // filtered rows keep no distances (filter_row)
 }
@@ -341,9 +373,10 @@ bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const
   return !(std::sqrt(first) + std::sqrt(second) < skin_ * (1 - kSkinSlack));
 }
 
-void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions) {
+void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions,
+                                 std::vector<Index>* staging) {
   // The filter measures every candidate again: the candidates keep no distances.
-  build_neighbour_list(hash, positions, candidate_radius(), candidates_, false);
+  build_neighbour_list(hash, positions, candidate_radius(), candidates_, false, staging);
   built_at_ = positions;
   built_ = true;
   ++rebuilds_;

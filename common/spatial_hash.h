@@ -130,10 +130,13 @@ struct NeighbourList {
   // consecutive particles for their rows (`used` entries of it are filled; `base` is where
   // they go in `index`). filter_neighbour_list: the positions packed four doubles apart.
   struct Block {
+    static constexpr std::size_t kNotStaged = ~std::size_t{0};
     std::vector<Index> index;
     std::vector<Real> distance;
     std::size_t used = 0;
     std::uint64_t base = 0;
+    std::size_t staged = kNotStaged;  // where its rows are in the staging area, if there
+    // (`used` stays from build to build: the next staged build sizes the chunk's part by it)
   };
   std::array<std::vector<Real>, 3> gathered_;
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
@@ -147,9 +150,12 @@ struct NeighbourList {
 // are neighbours, those exactly `radius` apart are not). `hash` must have been built from
 // `positions`, and radius <= hash.cell_size() (up to 5e-9 relative over is accepted);
 // otherwise std::invalid_argument. Reuses `out`'s storage.
-// With `distances` false, `out.distance` is left empty (rows of indices only).
+// With `distances` false, `out.distance` is left empty (rows of indices only); then
+// `staging`, when given, is storage the caller does not need until after the build (its
+// contents are overwritten; its capacity is what is used): the chunks' rows wait there
+// instead of in per-chunk buffers kept from build to build. The list is the same.
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
-                          NeighbourList& out, bool distances = true);
+                          NeighbourList& out, bool distances = true, std::vector<Index>* staging = nullptr);
 
 // The entries of `candidates` (a list over the same particles) that are closer than `radius`
 // at `positions` (the same test as build_neighbour_list), without distances, each row in the
@@ -183,8 +189,10 @@ class SkinNeighbourLists {
   // or more (a NaN displacement counts as too large). Serial; largest values do not depend
   // on the order they are visited in.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
-  // New candidates; `hash` must have been built from `positions`.
-  void rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions);
+  // New candidates; `hash` must have been built from `positions`. `staging`: as for
+  // build_neighbour_list (the System passes the storage of this step's filtered rows, which
+  // are written after the rebuild).
+  void rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions, std::vector<Index>* staging = nullptr);
   // Forgets the candidates (the particle set changed): the next needs_rebuild() is true.
   void invalidate() { built_ = false; }
   // The neighbours within radius at `positions` (which needs_rebuild() must have accepted).

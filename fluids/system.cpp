@@ -95,7 +95,8 @@ void System::update_neighbourhoods(bool may_reorder) {
     } else {
       hash_.build(particles_.position);
     }
-    skin_lists_.rebuild(hash_, particles_.position);
+    // This step's rows are filtered after the rebuild: their storage stages its rows.
+    skin_lists_.rebuild(hash_, particles_.position, &neighbours_.index);
   }
   // The density pass (compute_density_pressure, which runs where pressure is active)
   // filters each row as it sums it.

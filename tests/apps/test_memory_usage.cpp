@@ -40,7 +40,12 @@ TEST(MemoryUsage, AFluidSceneCountsItsParticlesAndNeighbourRows) {
   ASSERT_GT(within_h.entries(), 10 * n);  // a dam break has full kernel supports
   EXPECT_GE(part(m, "neighbours.within_h.index"), within_h.entries() * sizeof(Index));
   // The candidates within h + skin are at least the neighbours within h.
-  EXPECT_GE(part(m, "neighbours.verlet.candidates.index"), part(m, "neighbours.within_h.index"));
+  const NeighbourList& candidates = system->skin_lists().candidates();
+  EXPECT_GE(candidates.entries(), within_h.entries());
+  EXPECT_GE(part(m, "neighbours.verlet.candidates.index"), candidates.entries() * sizeof(Index));
+  // The rebuild stages its rows in the storage of this step's rows: its per-chunk buffers
+  // keep none between rebuilds.
+  EXPECT_LE(part(m, "neighbours.verlet.candidates.build_blocks"), 64 * sizeof(NeighbourList::Block));
   EXPECT_GE(part(m, "fluid_passes.force_input"), n * 8 * sizeof(Real));
   EXPECT_EQ(parts_starting(m, "elastic."), 0u);
   std::size_t sum = 0;

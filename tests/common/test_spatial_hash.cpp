@@ -341,6 +341,44 @@ TEST(SpatialHash, NeighbourListRejectsMismatchedInput) {
   EXPECT_THROW(build_neighbour_list(hash, fewer, 0.1, list), std::invalid_argument);
 }
 
+// Rows staged in storage the caller lends (the filtered rows' storage, in the System): the
+// same list whether the staging area holds every chunk, some (the rest overflow into
+// blocks) or none, at 1 and 2 threads, built once (no sizes from an earlier build) and
+// again; with room for all, the second build stages every chunk, and no per-chunk buffer
+// keeps rows after a staged build.
+TEST(SpatialHash, StagedBuildHasTheSameRows) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const auto x = random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), 28);
+  SpatialHash hash;
+  hash.configure(lo, hi, 0.05);
+  hash.build(x);
+  NeighbourList plain;
+  build_neighbour_list(hash, x, 0.05, plain, false);
+  const std::size_t total = plain.index.size();
+  ASSERT_GT(total, 20000u);
+  const int saved = omp_get_max_threads();
+  for (int t = 1; t <= 2; ++t) {
+    omp_set_num_threads(t);
+    for (const std::size_t room : {std::size_t{0}, total / 2, 2 * total}) {
+      std::vector<Index> staging;
+      staging.reserve(room);
+      NeighbourList staged;
+      for (int build = 0; build < 2; ++build) {
+        build_neighbour_list(hash, x, 0.05, staged, false, &staging);
+        EXPECT_EQ(staged.offset, plain.offset) << t << " threads, room " << room << ", build " << build;
+        EXPECT_EQ(staged.index, plain.index) << t << " threads, room " << room << ", build " << build;
+        EXPECT_TRUE(staged.distance.empty());
+        for (const auto& block : staged.blocks_) EXPECT_EQ(block.index.capacity(), 0u);
+      }
+      if (room == 2 * total)
+        for (const auto& block : staged.blocks_) EXPECT_NE(block.staged, NeighbourList::Block::kNotStaged) << t;
+      if (room == 0)
+        for (const auto& block : staged.blocks_) EXPECT_EQ(block.staged, NeighbourList::Block::kNotStaged) << t;
+    }
+  }
+  omp_set_num_threads(saved);
+}
+
 // --- Verlet (skin) lists ---
 
 // Sets (sorted) of the neighbours within `radius`, by brute force, and of a list's rows;
