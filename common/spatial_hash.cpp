@@ -198,8 +198,9 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
     }
 
     // Rows of the particles of one chunk [begin, end) (in index order) go to the chunk's own
-    // buffer; chunks are handed out dynamically (balance) and concatenated in chunk order.
-    // offset[i + 1] first holds the row's end within its chunk's buffer.
+    // buffer (its part of the staging area, or its block); chunks are handed out dynamically
+    // (balance) and concatenated in chunk order. offset[i + 1] first holds the row's end
+    // within its chunk's buffer.
 #pragma omp for schedule(dynamic)
     for (Index chunk = 0; chunk < chunks; ++chunk) {
       NeighbourList::Block& block = out.blocks_[chunk];
