@@ -170,7 +170,6 @@ std::string format_memory_table(const std::vector<CaseResult>& results) {
     runs.push_back(&run);
   }
   std::vector<std::vector<std::string>> rows;
-  std::vector<double> sum(runs.size(), 0.0);
   for (auto& [name, values] : per_particle) {
     values.resize(runs.size(), 0.0);
     if (*std::max_element(values.begin(), values.end()) < 0.5) continue;
