@@ -255,14 +255,23 @@ TEST(SpatialHash, SameResultWithOneAndTwoThreads) {
   EXPECT_GT(lists[0].index.size(), 20000u);
 }
 
+// 20,000 random points in and just around the unit cube, and a hash of 0.05 cells built
+// from them (the setting of the list tests below).
+struct CubeCloud {
+  std::vector<Vec3> x;
+  SpatialHash hash;
+  explicit CubeCloud(unsigned seed) : x(random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), seed)) {
+    hash.configure(Vec3::Zero(), Vec3::Ones(), 0.05);
+    hash.build(x);
+  }
+};
+
 // The Verlet candidates are built without distances: the same rows, at 1 and 2 threads,
 // and no distance array.
 TEST(SpatialHash, ListWithoutDistancesHasTheSameRows) {
-  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
-  const auto x = random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), 27);
-  SpatialHash hash;
-  hash.configure(lo, hi, 0.05);
-  hash.build(x);
+  const CubeCloud cloud(27);
+  const auto& x = cloud.x;
+  const SpatialHash& hash = cloud.hash;
   NeighbourList with;
   build_neighbour_list(hash, x, 0.05, with);
   const int saved = omp_get_max_threads();
@@ -347,11 +356,9 @@ TEST(SpatialHash, NeighbourListRejectsMismatchedInput) {
 // again; with room for all, the second build stages every chunk, and no per-chunk buffer
 // keeps rows after a staged build.
 TEST(SpatialHash, StagedBuildHasTheSameRows) {
-  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
-  const auto x = random_points(20000, Vec3::Constant(-0.05), Vec3::Constant(1.05), 28);
-  SpatialHash hash;
-  hash.configure(lo, hi, 0.05);
-  hash.build(x);
+  const CubeCloud cloud(28);
+  const auto& x = cloud.x;
+  const SpatialHash& hash = cloud.hash;
   NeighbourList plain;
   build_neighbour_list(hash, x, 0.05, plain, false);
   const std::size_t total = plain.index.size();
