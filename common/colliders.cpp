@@ -53,9 +53,12 @@ Real collider_signed_distance(const ColliderDesc& c, const Vec3& p, Vec3& normal
   return 1e30;
 }
 
-Vec3 Colliders::contact_acceleration(const ColliderDesc& c, const Vec3& x, const Vec3& v, Real dt) const {
+Vec3 Colliders::contact_acceleration(const ColliderDesc& c, std::int32_t material, const Vec3& x, const Vec3& v,
+                                     Real dt) const {
+  const bool solid = static_cast<std::size_t>(material) < material_is_solid.size() && material_is_solid[material];
+  const Real shell = 2 * particle_radius + (solid ? c.roughness * sim_scale : Real(0));
   Vec3 nrm;
-  const Real d = 2 * particle_radius - collider_signed_distance(c, x, nrm) * sim_scale;
+  const Real d = shell - collider_signed_distance(c, x, nrm) * sim_scale;
   if (d <= 0) return Vec3::Zero();
   const Real k = c.stiffness.value_or(default_stiffness), damp = c.damping.value_or(default_damping);
   const Real an = k * d - damp * v.dot(nrm);
@@ -76,7 +79,7 @@ void Colliders::apply(ParticleSet& p, Real dt) const {
   for (Index i = 0; i < n; ++i) {
     if (p.flags[i] & (kFixed | kKinematic)) continue;
     Vec3 a = Vec3::Zero();
-    for (const auto& c : list) a += contact_acceleration(c, p.position[i], p.velocity_eval[i], dt);
+    for (const auto& c : list) a += contact_acceleration(c, p.material[i], p.position[i], p.velocity_eval[i], dt);
     p.acceleration[i] += a;
   }
 }
@@ -86,7 +89,7 @@ Vec3 Colliders::load(const ParticleSet& p, std::size_t c, Real dt, std::int32_t 
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.flags[i] & (kFixed | kKinematic)) continue;
     if (material >= 0 && p.material[i] != material) continue;
-    f -= p.mass[i] * contact_acceleration(list[c], p.position[i], p.velocity_eval[i], dt);
+    f -= p.mass[i] * contact_acceleration(list[c], p.material[i], p.position[i], p.velocity_eval[i], dt);
   }
   return f;
 }

@@ -122,6 +122,10 @@ struct ColliderDesc {
   Real radius = 0;
   Real friction = 0;                            // Coulomb coefficient
   std::optional<Real> stiffness, damping;       // default: the domain's wall values
+  // Asperity height (scene units): solid particles rest this far off the surface while fluid
+  // particles flow between the asperities down to the surface itself, so water can wet the
+  // underside of a body resting on it. A resolved film needs about h (docs/validation.md).
+  Real roughness = 0;
 };
 
 struct EmitterDesc {

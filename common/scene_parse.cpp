@@ -122,6 +122,8 @@ const TypedSchemas& collider_schemas() {
                           "name (default collider<index>): its load is NAME_fx, NAME_fy, NAME_fz in stats.csv")));
       for (const auto& f : own) sc->field(f);
       sc->field(non_negative("friction", 0.0, "", "Coulomb friction coefficient"));
+      sc->field(non_negative("roughness", 0.0, "scene",
+                             "asperity height: solids rest this far off the surface, fluid flows beneath them"));
       sc->field(opt(non_negative("stiffness", nullptr, "1/s^2", "penalty stiffness (default: domain.wall_stiffness)")));
       sc->field(opt(non_negative("damping", nullptr, "1/s", "penalty damping (default: domain.wall_damping)")));
       return Ptr(sc);
@@ -743,6 +745,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
         c.a = json_to_vec3(v["a"]), c.b = json_to_vec3(v["b"]), c.radius = v["radius"].get<double>();
       }
       c.friction = v["friction"].get<double>();
+      c.roughness = v["roughness"].get<double>();
       if (v.contains("stiffness")) c.stiffness = v["stiffness"].get<double>();
       if (v.contains("damping")) c.damping = v["damping"].get<double>();
       s.colliders.push_back(c);

@@ -42,6 +42,7 @@ System::System(SystemSetup setup)
   colliders_.sim_scale = scene_.units.sim_scale;
   colliders_.default_stiffness = scene_.domain.wall_stiffness;
   colliders_.default_damping = scene_.domain.wall_damping;
+  for (const MaterialInfo& m : materials_) colliders_.material_is_solid.push_back(!m.is_fluid);
 
   // Model only what the scene requires: the SPH pressure passes run only when some particle
   // (present or to be emitted) takes part in pressure.

@@ -103,6 +103,33 @@ TEST(Colliders, CoulombFrictionIsBoundedByMuTimesNormalAndNeverReversesSliding) 
   EXPECT_NEAR(p.acceleration[1].x(), -1e-4 / dt, 1e-15);
 }
 
+// A rough floor holds solid particles off by its asperity height and lets fluid particles
+// reach the surface: the contact shell is 2 radii, plus the roughness for solids only.
+TEST(Colliders, RoughnessHoldsSolidsOffTheSurfaceAndNotFluid) {
+  Colliders c;
+  ColliderDesc floor;
+  floor.damping = 0.0;
+  floor.stiffness = 100.0;
+  floor.roughness = 0.5;  // scene units; sim_scale 0.1 makes it 0.05 m
+  c.list = {floor};
+  c.particle_radius = 0.02;  // shell 0.04 m
+  c.sim_scale = 0.1;
+  c.material_is_solid = {0, 1};
+  ParticleSet p;
+  p.add(Vec3(0, 0, 0.3), Vec3::Zero(), 1, 0);  // fluid 0.03 m up: 0.01 m into its shell
+  p.add(Vec3(0, 0, 0.3), Vec3::Zero(), 2, 1);  // solid at the same height: 0.06 m into its shell
+  p.add(Vec3(0, 0, 0.5), Vec3::Zero(), 1, 0);  // fluid 0.05 m up: clear
+  p.add(Vec3(0, 0, 0.5), Vec3::Zero(), 2, 1);  // solid 0.05 m up: 0.04 m in
+  c.apply(p, 0.01);
+  EXPECT_NEAR(p.acceleration[0].z(), 100 * 0.01, 1e-12);
+  EXPECT_NEAR(p.acceleration[1].z(), 100 * 0.06, 1e-12);
+  EXPECT_EQ(p.acceleration[2].z(), 0);
+  EXPECT_NEAR(p.acceleration[3].z(), 100 * 0.04, 1e-12);
+  // The load of the solid material alone: minus its particles' contact forces.
+  EXPECT_NEAR(c.load(p, 0, 0.01, 1).z(), -2 * 100 * (0.06 + 0.04), 1e-12);
+  EXPECT_NEAR(c.load(p, 0, 0.01).z(), -100 * (0.01 + 0.12 + 0.08), 1e-12);
+}
+
 TEST(HandlePath, PiecewiseLinearAndHeldOutsideTheKeys) {
   const std::vector<Keyframe> path = {{1.0, Vec3(0, 0, 0)}, {2.0, Vec3(2, 0, 0)}, {4.0, Vec3(2, 4, 0)}};
   EXPECT_EQ(path_offset(path, 0.0), Vec3(0, 0, 0));

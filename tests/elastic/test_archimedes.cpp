@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <functional>
 
 #include "elastic_helpers.h"
 #include "common/scene_parse.h"
@@ -19,8 +20,9 @@ struct Pool {
   long steps = 0;
 };
 
-Pool make_pool(const std::string& scene_file) {
-  const Scene scene = load_scene(source_path(scene_file), default_material_registry());
+Pool make_pool(const std::string& scene_file, const std::function<void(Scene&)>& edit = {}) {
+  Scene scene = load_scene(source_path(scene_file), default_material_registry());
+  if (edit) edit(scene);
   Pool pool;
   pool.system = build_system(scene);
   pool.jelly = scene.material_index("jelly");
@@ -110,11 +112,13 @@ TEST(Archimedes, AHeavyCubeOnABalanceWeighsItsWeightLessItsBuoyancy) {
   EXPECT_NEAR(load, expected, 0.05 * expected);
 }
 
-// A heavy cube resting on the floor plane: no water particle fits under it, so its bottom
-// is dry and the floor carries more than (rho_s - rho_f) g V, the value with water under it,
-// and less than W + rho_f g d_top A, a bottom sealed to the floor (d_top: depth of its top).
-TEST(Archimedes, AHeavyCubeOnTheFloorWithADryBottomIsBetweenTheWetAndSealedLimits) {
-  Pool pool = make_pool("tests/scenes/archimedes/sinking_cube.json");
+// What the floor carries of a heavy cube resting on it (N), averaged over the last 0.3 s,
+// and the value with its bottom sealed to the floor, W + rho_f g d_top A (d_top: depth of its
+// top). The wet value, with water under it, is (rho_s - rho_f) g V.
+struct FloorLoad {
+  Real reaction = 0, wet = 0, sealed = 0;
+};
+FloorLoad floor_load(Pool& pool) {
   System& system = *pool.system;
   const ParticleSet& p = system.particles();
   Real mass = 0;
@@ -132,12 +136,32 @@ TEST(Archimedes, AHeavyCubeOnTheFloorWithADryBottomIsBetweenTheWetAndSealedLimit
     sealed_sum += mass * g + pool.rho_fluid * g * (at.surface - (at.centroid.z() + 0.5 * pool.cube_height)) * area;
     ++samples;
   }
-  const Real reaction = reaction_sum / samples, wet = (pool.rho_solid - pool.rho_fluid) * g * volume;
-  const Real sealed = sealed_sum / samples;
-  std::printf("cube on the floor: reaction %.4f N; wet bottom %.4f N (%+.1f%%), sealed bottom %.4f N\n", reaction, wet,
-              100 * (reaction / wet - 1), sealed);
-  EXPECT_GT(reaction, wet);
-  EXPECT_LT(reaction, sealed);
+  FloorLoad out;
+  out.reaction = reaction_sum / samples;
+  out.wet = (pool.rho_solid - pool.rho_fluid) * g * volume;
+  out.sealed = sealed_sum / samples;
+  std::printf("cube on the floor: reaction %.4f N; wet bottom %.4f N (%+.1f%%), sealed bottom %.4f N\n", out.reaction,
+              out.wet, 100 * (out.reaction / out.wet - 1), out.sealed);
+  return out;
+}
+
+// On a smooth floor plane no water particle fits under the resting cube, so its bottom is
+// dry: the floor carries more than the wet value and less than the sealed one.
+TEST(Archimedes, AHeavyCubeOnTheFloorWithADryBottomIsBetweenTheWetAndSealedLimits) {
+  Pool pool = make_pool("tests/scenes/archimedes/sinking_cube.json");
+  const FloorLoad load = floor_load(pool);
+  EXPECT_GT(load.reaction, load.wet);
+  EXPECT_LT(load.reaction, load.sealed);
+}
+
+// On a rough floor whose asperities are one smoothing radius tall, water fills the gap
+// beneath the cube and wets its bottom: the floor carries its weight less its buoyancy,
+// (rho_s - rho_f) g V, within the 5%.
+TEST(Archimedes, AHeavyCubeOnARoughFloorPressesWithItsWeightLessItsBuoyancy) {
+  Pool pool = make_pool("tests/scenes/archimedes/sinking_cube.json",
+                        [](Scene& scene) { scene.colliders[0].roughness = scene.solver.smoothing_radius / scene.units.sim_scale; });
+  const FloorLoad load = floor_load(pool);
+  EXPECT_NEAR(load.reaction, load.wet, 0.05 * load.wet);
 }
 
 }  // namespace
