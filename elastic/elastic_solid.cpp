@@ -294,7 +294,10 @@ void ElasticSolid::update_state(System& system) {
     velocity_[s] << p.velocity_eval[i], 0;
   }
   long fallbacks = 0;
-#pragma omp parallel for schedule(dynamic, 128) reduction(+ : fallbacks)
+  // Static: every step a thread evaluates the same slots, so the ~400 bytes of state each
+  // slot writes stay in that core's cache instead of moving between cores (slots cost about
+  // the same, so nothing is lost to balance; docs/performance.md, "Static schedules").
+#pragma omp parallel for schedule(static) reduction(+ : fallbacks)
   for (Index s = 0; s < n; ++s) {
     const SlotState st = evaluate(s, current_, velocity_, rotation_[s]);
     if (st.used_svd) ++fallbacks;
@@ -427,7 +430,7 @@ void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
 void ElasticSolid::accumulate_forces(System& system) {
   ParticleSet& p = system.particles();
   const Index n = static_cast<Index>(particle_.size());
-#pragma omp parallel for schedule(dynamic, 128)
+#pragma omp parallel for schedule(static)  // the slots update_state gave this thread
   for (Index s = 0; s < n; ++s) {
     const ElasticParams& ei = params_of(s);
     const Vec4 xi = current_[s], vi = velocity_[s], Xi = reference4_[s];
