@@ -158,8 +158,9 @@ TEST(Archimedes, AHeavyCubeOnTheFloorWithADryBottomIsBetweenTheWetAndSealedLimit
 // beneath the cube and wets its bottom: the floor carries its weight less its buoyancy,
 // (rho_s - rho_f) g V, within the 5%.
 TEST(Archimedes, AHeavyCubeOnARoughFloorPressesWithItsWeightLessItsBuoyancy) {
-  Pool pool = make_pool("tests/scenes/archimedes/sinking_cube.json",
-                        [](Scene& scene) { scene.colliders[0].roughness = scene.solver.smoothing_radius / scene.units.sim_scale; });
+  Pool pool = make_pool("tests/scenes/archimedes/sinking_cube.json", [](Scene& scene) {
+    scene.colliders[0].roughness = scene.solver.smoothing_radius / scene.units.sim_scale;  // h, scene units
+  });
   const FloorLoad load = floor_load(pool);
   EXPECT_NEAR(load.reaction, load.wet, 0.05 * load.wet);
 }
