@@ -10,6 +10,7 @@
 
 #if defined(__AVX2__)
 #include <immintrin.h>
+#include <omp.h>
 #endif
 
 #include "common/spatial_hash.h"
@@ -121,17 +122,36 @@ inline std::uint32_t filter_row_into(const NeighbourList& candidates, const Real
   return out.row_end[i];
 }
 
-// Inside an OpenMP parallel region (its `omp for` binds to the enclosing one): body(i) for
-// every particle i < n, chunk by chunk (kFilterChunk particles, handed out dynamically),
-// with row i of `out` first filtered from `candidates` when `filter`. Each chunk fills only
-// its own part of `out`, so the list does not depend on the schedule.
+// The first unit (of `size` particles) of share `share` out of `shares`: the units split
+// into consecutive runs of about equal row entries (`offset`: n + 1 row starts). Between
+// rebuilds the rows stay, so each thread keeps the same particles, and what it writes for
+// them stays in its core's cache, while the runs stay balanced where rows differ in length.
+inline Index balanced_share_start(const std::uint32_t* offset, Index n, Index size, int share, int shares) {
+  const Index units = (n + size - 1) / size;
+  if (share >= shares) return units;
+  const double target = static_cast<double>(offset[n]) * share / shares;
+  Index lo = 0, hi = units;  // the first unit whose start reaches the target
+  while (lo < hi) {
+    const Index mid = lo + (hi - lo) / 2;
+    if (offset[std::min(n, mid * size)] < target) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+// Inside an OpenMP parallel region: body(i) for every particle i < n, chunk by chunk
+// (kFilterChunk particles; each thread takes a balanced run of them, balanced_share_start),
+// with row i of `out` first filtered from `candidates` when `filter`, then a barrier. Each
+// chunk fills only its own part of `out`, so the list does not depend on the schedule.
 template <class Body>
 void for_each_row(bool filter, const NeighbourList& candidates, const Real* packed, Real radius2, Index n,
                   NeighbourList& out, Body&& body) {
   constexpr Index kChunk = NeighbourList::kFilterChunk;
-  const Index chunks = (n + kChunk - 1) / kChunk;
-#pragma omp for schedule(dynamic)
-  for (Index chunk = 0; chunk < chunks; ++chunk) {
+  const NeighbourList& rows = filter ? candidates : out;  // whose row starts weigh the shares
+  const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
+  const Index first = balanced_share_start(rows.offset.data(), n, kChunk, thread, threads);
+  const Index last = balanced_share_start(rows.offset.data(), n, kChunk, thread + 1, threads);
+  for (Index chunk = first; chunk < last; ++chunk) {
     const Index end = std::min<Index>(n, (chunk + 1) * kChunk);
     std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
     for (Index i = chunk * kChunk; i < end; ++i) {
@@ -139,6 +159,7 @@ void for_each_row(bool filter, const NeighbourList& candidates, const Real* pack
       body(i);
     }
   }
+#pragma omp barrier
 }
 
 }  // namespace sph::neighbour_filter

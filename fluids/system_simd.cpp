@@ -183,8 +183,12 @@ void System::uniform_fluid_forces() {
     for (Index i = 0; i < n; ++i)
       in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.velocity_eval[i].x(),
                p.velocity_eval[i].y(), p.velocity_eval[i].z(), p.pressure[i], p.mass[i] / p.density[i]};
-#pragma omp for schedule(dynamic, 256)  // each particle writes only its own slots
-    for (Index i = 0; i < n; ++i) {
+    // Each particle writes only its own slots; each thread takes the same balanced run of
+    // particles every step (neighbour_filter::balanced_share_start).
+    const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
+    const Index first = neighbour_filter::balanced_share_start(offset, n, 1, thread, threads);
+    const Index last = neighbour_filter::balanced_share_start(offset, n, 1, thread + 1, threads);
+    for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
       const Real pi = p.pressure[i], rhoi = p.density[i];
