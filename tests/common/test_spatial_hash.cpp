@@ -10,6 +10,7 @@
 #include <tuple>
 #include <vector>
 
+#include "common/neighbour_filter.h"
 #include "common/spatial_hash.h"
 
 namespace sph {
@@ -579,6 +580,29 @@ TEST(SkinNeighbourLists, FilterRejectsMismatchedInput) {
   s.rebuild(x);
   const std::vector<Vec3> fewer(x.begin(), x.begin() + 50);
   EXPECT_THROW(filter_neighbour_list(s.lists.candidates(), fewer, 0.1, list), std::invalid_argument);
+}
+
+// The threads' runs of particles: consecutive, covering every unit once, and each within
+// one unit's entries of an equal share of the row entries, also where rows differ in length.
+TEST(BalancedShares, ConsecutiveRunsWithEqualShareOfTheEntries) {
+  const Index n = 1000, size = 10;
+  std::vector<std::uint32_t> offset(n + 1, 0);
+  for (Index i = 0; i < n; ++i) offset[i + 1] = offset[i] + (i < 300 ? 40 : 5);  // long rows first
+  for (int shares : {1, 2, 3, 7}) {
+    Index previous = neighbour_filter::balanced_share_start(offset.data(), n, size, 0, shares);
+    EXPECT_EQ(previous, 0);
+    for (int s = 1; s <= shares; ++s) {
+      const Index start = neighbour_filter::balanced_share_start(offset.data(), n, size, s, shares);
+      ASSERT_GE(start, previous);
+      const std::uint32_t entries = offset[std::min(n, start * size)] - offset[std::min(n, previous * size)];
+      EXPECT_NEAR(static_cast<double>(entries), static_cast<double>(offset[n]) / shares, 40.0 * size) << shares;
+      previous = start;
+    }
+    EXPECT_EQ(previous, n / size);  // the last run ends at the last unit
+  }
+  // Two threads over single rows: of the 15,500 entries, half are reached at row 194
+  // (194 x 40 = 7,760), far from the even split by count at row 500.
+  EXPECT_EQ(neighbour_filter::balanced_share_start(offset.data(), n, 1, 1, 2), 194);
 }
 
 }  // namespace
