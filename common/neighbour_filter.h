@@ -7,11 +7,12 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <utility>
 
 #if defined(__AVX2__)
 #include <immintrin.h>
-#include <omp.h>
 #endif
+#include <omp.h>
 
 #include "common/spatial_hash.h"
 #include "common/types.h"
@@ -139,6 +140,14 @@ inline Index balanced_share_start(const std::uint32_t* offset, Index n, Index si
   return lo;
 }
 
+// This thread's run [first, last) of units, inside an OpenMP parallel region (the whole
+// range outside one).
+inline std::pair<Index, Index> balanced_run(const std::uint32_t* offset, Index n, Index size) {
+  const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
+  return {balanced_share_start(offset, n, size, thread, threads),
+          balanced_share_start(offset, n, size, thread + 1, threads)};
+}
+
 // Inside an OpenMP parallel region: body(i) for every particle i < n, chunk by chunk
 // (kFilterChunk particles; each thread takes a balanced run of them, balanced_share_start),
 // with row i of `out` first filtered from `candidates` when `filter`, then a barrier. Each
@@ -148,9 +157,7 @@ void for_each_row(bool filter, const NeighbourList& candidates, const Real* pack
                   NeighbourList& out, Body&& body) {
   constexpr Index kChunk = NeighbourList::kFilterChunk;
   const NeighbourList& rows = filter ? candidates : out;  // whose row starts weigh the shares
-  const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
-  const Index first = balanced_share_start(rows.offset.data(), n, kChunk, thread, threads);
-  const Index last = balanced_share_start(rows.offset.data(), n, kChunk, thread + 1, threads);
+  const auto [first, last] = balanced_run(rows.offset.data(), n, kChunk);
   for (Index chunk = first; chunk < last; ++chunk) {
     const Index end = std::min<Index>(n, (chunk + 1) * kChunk);
     std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;

@@ -185,9 +185,7 @@ void System::uniform_fluid_forces() {
                p.velocity_eval[i].y(), p.velocity_eval[i].z(), p.pressure[i], p.mass[i] / p.density[i]};
     // Each particle writes only its own slots; each thread takes the same balanced run of
     // particles every step (neighbour_filter::balanced_share_start).
-    const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
-    const Index first = neighbour_filter::balanced_share_start(offset, n, 1, thread, threads);
-    const Index last = neighbour_filter::balanced_share_start(offset, n, 1, thread + 1, threads);
+    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
