@@ -266,6 +266,8 @@ Ptr solver_schema() {
                    "an adaptive step below this stops the run as unstable (default dt / 1000)")),
       typed("spatial_sort", FieldType::Boolean, true, "",
             "renumber particles in spatial order now and then (memory locality; results follow ids)"),
+      typed("pressure_gradient_correction", FieldType::Boolean, false, "",
+            "corrected kernel gradients in the SPH pressure force: exact for a linear pressure field (one more neighbour sweep a step)"),
       positive("spacing_scale", 1.0, "",
                "every body's and emitter's spacing, smoothing_radius and particle_radius times this (quality presets)"),
   });
@@ -524,6 +526,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     // The spacing scale (quality presets): h and the contact radius follow the lattice.
     o.spacing_scale = v["spacing_scale"].get<double>();
     o.spatial_sort = v["spatial_sort"].get<bool>();
+    o.pressure_gradient_correction = v["pressure_gradient_correction"].get<bool>();
     o.smoothing_radius *= o.spacing_scale;
     o.particle_radius *= o.spacing_scale;
     if (o.dt_min > o.dt)

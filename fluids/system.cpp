@@ -200,6 +200,8 @@ MemoryUsage System::memory_usage() const {
   neighbours_.add_memory_usage("neighbours.within_h", out);
   out.add("fluid_passes.force_input", force_input_);
   out.add("fluid_passes.density_input", density_input_);
+  out.add("fluid_passes.pressure_correction", force_pressure_);
+  out.add("fluid_passes.pressure_correction", volume_);
   for (const auto& e : extensions_) e->add_memory_usage(out);
   return out;
 }
@@ -277,6 +279,7 @@ void System::compute_density_pressure() {
     density_pressure_pass<true>();
   else
     density_pressure_pass<false>();
+  if (scene_.solver.pressure_gradient_correction) compute_pressure_corrections();
 }
 
 template <bool kAllInPressure>
@@ -375,14 +378,15 @@ void System::force_pass() {
     if (pressure_active_ && (kAllInPressure || mi.takes_part_in_pressure)) {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
-      const Real pi = p.pressure[i], rhoi = p.density[i];
+      const Real* pressure = force_pressure();
+      const Real pi = pressure[i], rhoi = p.density[i];
       // a_i += m_j [-(p_i + p_j) grad W_spiky + mu lap W_visc (v_j - v_i)] / (rho_i rho_j)
       // (Muller 2003 eqs. 10 and 14; mu is the pair's mean). Muller and FLUIDS v.2 halve the
       // pressure term, which makes a linear pressure field push with half its gradient (a
       // column then needs twice rho g d to stand); without the 1/2 the sum gives grad p / rho.
       // r is the pair's distance in metres, rij = (x_i - x_j) in metres.
       auto add_pair = [&](Index j, const Vec3& rij, Real r, const Vec3& vj) {
-        Vec3 term = (-(pi + p.pressure[j])) * spiky.gradient(rij, r);
+        Vec3 term = (-(pi + pressure[j])) * spiky.gradient(rij, r);
         // One viscosity for every material: the pair's mean is that value (same bits).
         const Real mu = uniform_viscosity_ ? 0.5 * (mi.viscosity + mi.viscosity)
                                            : 0.5 * (mi.viscosity + materials_[p.material[j]].viscosity);

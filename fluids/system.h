@@ -138,6 +138,7 @@ class System {
   void compute_forces();
   template <bool kAllInPressure>
   void force_pass();
+  void compute_pressure_corrections();  // force_pressure_ (fluids/pressure_correction.cpp)
   // SPH acceleration plus the acceleration limit, gravity and point gravity.
   Vec3 total_acceleration(Index i, Vec3 a_sph) const;
   // Mirror images of neighbour j across a wall with i at distance d_i from it can be within
@@ -183,6 +184,14 @@ class System {
     Real x, y, z, mass;
   };
   std::vector<DensityInput> density_input_;
+  // solver.pressure_gradient_correction (held only where it is on): the pressure each
+  // particle pushes with, p_i / m_i, and the volumes m_i / rho_i that m_i sums.
+  std::vector<Real> force_pressure_;
+  std::vector<Real> volume_;
+  // The pressures the force passes read: p_i, or p_i / m_i where the gradient is corrected.
+  const Real* force_pressure() const {
+    return force_pressure_.empty() ? particles_.pressure.data() : force_pressure_.data();
+  }
   std::vector<std::unique_ptr<Extension>> extensions_;
 
   bool pressure_active_ = false;  // some material takes part in SPH pressure

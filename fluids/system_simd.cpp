@@ -177,19 +177,20 @@ void System::uniform_fluid_forces() {
   const Index* index = neighbours_.index.data();
   force_input_.resize(n);
   ForceInput* in = force_input_.data();
+  const Real* pressure = force_pressure();
 #pragma omp parallel
   {
 #pragma omp for schedule(static)
     for (Index i = 0; i < n; ++i)
       in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.velocity_eval[i].x(),
-               p.velocity_eval[i].y(), p.velocity_eval[i].z(), p.pressure[i], p.mass[i] / p.density[i]};
+               p.velocity_eval[i].y(), p.velocity_eval[i].z(), pressure[i], p.mass[i] / p.density[i]};
     // Each particle writes only its own slots; each thread takes the same balanced run of
     // particles every step (neighbour_filter::balanced_share_start).
     const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
-      const Real pi = p.pressure[i], rhoi = p.density[i];
+      const Real pi = pressure[i], rhoi = p.density[i];
       WallList near;
       const int walls = walls_near(i, near);
       const NearWalls nw(near.plane, walls, xi);

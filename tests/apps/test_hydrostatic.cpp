@@ -12,26 +12,37 @@
 namespace sph::test {
 namespace {
 
-TEST(Hydrostatic, KineticEnergyDecaysAndPressureSettlesToRhoGDepth) {
-  const Scene scene = load_scene(source_path("scenes/validation/hydrostatic_column.json"), default_material_registry());
+constexpr Real kRho0 = 1000, kG = 9.81;
+
+// The settled column: kinetic energy of the first and last quarter of the run, and the
+// time-mean pressure of each layer at least h below the free surface and h above the floor,
+// against its depth.
+struct SettledColumn {
+  Real energy_first = 0, energy_last = 0;
+  std::vector<Real> depth, pressure;
+  Real slope = 0;  // least-squares dp/dd over the layers
+};
+
+SettledColumn settle(bool corrected) {
+  Scene scene = load_scene(source_path("scenes/validation/hydrostatic_column.json"), default_material_registry());
+  scene.solver.pressure_gradient_correction = corrected;
   auto system = build_system(scene);
-  const Real rho0 = 1000, g = 9.81, h = scene.solver.smoothing_radius, spacing = scene.bodies[0].spacing;
+  const Real h = scene.solver.smoothing_radius, spacing = scene.bodies[0].spacing;
   const long steps = static_cast<long>(std::lround(*scene.solver.duration / scene.solver.dt));
   const long averaging_from = steps - steps / 3;  // the last third of the run
   // The column starts uncompressed, so its weight launches an acoustic wave (period 4 H / c,
   // about 85 ms) that viscosity damps slowly. The pressure is compared in the time mean over
   // the last third, sampled every 5 steps (1/40 of that period), layer by layer.
   std::map<long, std::pair<Real, long>> layer_pressure;  // layer index -> (sum, samples)
-  std::map<long, Real> layer_height;
   Real mean_surface = 0;
   long surface_samples = 0;
-  Real energy_first = 0, energy_last = 0;
+  SettledColumn out;
   const long quarter = steps / 4;
   for (long s = 0; s < steps; ++s) {
     system->step();
     const Real ke = kinetic_energy(system->particles());
-    if (s < quarter) energy_first += ke;
-    if (s >= steps - quarter) energy_last += ke;
+    if (s < quarter) out.energy_first += ke;
+    if (s >= steps - quarter) out.energy_last += ke;
     if (s >= averaging_from && s % 5 == 0) {
       const ParticleSet& p = system->particles();
       // Free surface: half a spacing above the top layer (the 99th percentile of heights, so
@@ -48,37 +59,49 @@ TEST(Hydrostatic, KineticEnergyDecaysAndPressureSettlesToRhoGDepth) {
       }
     }
   }
-  // Kinetic energy decays: its mean over the last quarter is well below the first quarter's.
-  EXPECT_LT(energy_last, 0.5 * energy_first);
-
   mean_surface /= surface_samples;
-  // Pressure against depth over the layers at least h below the surface and h above the
-  // floor: the least-squares slope is rho g within 10%. (The pointwise comparison with
-  // rho g d is reported, not asserted: the free surface's kernel deficiency and the discrete
-  // spiky-gradient sum at h = 2 spacings, about 0.95 of the continuum identity, lift the
-  // pressure by up to 10% plus ~50 Pa; see docs/validation.md.)
-  std::vector<Real> depth, pressure;
   for (const auto& [layer, sum] : layer_pressure) {
     const Real z = (layer + 0.5) * spacing, d = mean_surface - z;
     if (d < h || z < h || sum.second < 100) continue;
-    depth.push_back(d);
-    pressure.push_back(sum.first / sum.second);
+    out.depth.push_back(d);
+    out.pressure.push_back(sum.first / sum.second);
   }
-  ASSERT_GE(depth.size(), 20u);
   Real md = 0, mp = 0;
-  for (std::size_t k = 0; k < depth.size(); ++k) md += depth[k], mp += pressure[k];
-  md /= depth.size(), mp /= depth.size();
+  for (std::size_t k = 0; k < out.depth.size(); ++k) md += out.depth[k], mp += out.pressure[k];
+  md /= out.depth.size(), mp /= out.depth.size();
   Real sdp = 0, sdd = 0;
-  for (std::size_t k = 0; k < depth.size(); ++k) {
-    sdp += (depth[k] - md) * (pressure[k] - mp);
-    sdd += (depth[k] - md) * (depth[k] - md);
+  for (std::size_t k = 0; k < out.depth.size(); ++k) {
+    sdp += (out.depth[k] - md) * (out.pressure[k] - mp);
+    sdd += (out.depth[k] - md) * (out.depth[k] - md);
   }
-  const Real slope = sdp / sdd;
-  EXPECT_NEAR(slope, rho0 * g, 0.10 * rho0 * g);
-  for (std::size_t k = 0; k < depth.size(); k += 5)
-    std::printf("depth %.3f m: mean pressure %.0f Pa, rho g d %.0f Pa (%+.1f%%)\n", depth[k], pressure[k],
-                rho0 * g * depth[k], 100 * (pressure[k] / (rho0 * g * depth[k]) - 1));
-  std::printf("dp/dd = %.0f Pa/m against rho g = %.0f Pa/m\n", slope, rho0 * g);
+  out.slope = sdp / sdd;
+  for (std::size_t k = 0; k < out.depth.size(); ++k)
+    std::printf("depth %.3f m: mean pressure %.0f Pa, rho g d %.0f Pa (%+.1f%%)\n", out.depth[k], out.pressure[k],
+                kRho0 * kG * out.depth[k], 100 * (out.pressure[k] / (kRho0 * kG * out.depth[k]) - 1));
+  std::printf("dp/dd = %.0f Pa/m against rho g = %.0f Pa/m\n", out.slope, kRho0 * kG);
+  return out;
+}
+
+// The shipped scene renormalises the pressure gradient (solver.pressure_gradient_correction):
+// every layer's pressure is within 10% of rho g d.
+TEST(Hydrostatic, KineticEnergyDecaysAndPressureSettlesToRhoGDepth) {
+  const SettledColumn c = settle(true);
+  // Kinetic energy decays: its mean over the last quarter is well below the first quarter's.
+  EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
+  ASSERT_GE(c.depth.size(), 20u);
+  for (std::size_t k = 0; k < c.depth.size(); ++k)
+    EXPECT_NEAR(c.pressure[k], kRho0 * kG * c.depth[k], 0.10 * kRho0 * kG * c.depth[k]) << "depth " << c.depth[k];
+  EXPECT_NEAR(c.slope, kRho0 * kG, 0.03 * kRho0 * kG);
+}
+
+// Without the renormalisation the discrete spiky-gradient sum, about 0.91 of the continuum
+// identity in the packing the column settles into, lifts the pressure's slope by about that
+// much: within 10% of rho g, but not pointwise near the surface (docs/validation.md).
+TEST(Hydrostatic, WithoutTheGradientCorrectionTheSlopeIsWithinTenPercent) {
+  const SettledColumn c = settle(false);
+  EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
+  ASSERT_GE(c.depth.size(), 20u);
+  EXPECT_NEAR(c.slope, kRho0 * kG, 0.10 * kRho0 * kG);
 }
 
 }  // namespace
