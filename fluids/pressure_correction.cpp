@@ -13,6 +13,10 @@ namespace {
 constexpr Real kMomentFloor = 0.7;
 }  // namespace
 
+Real System::corrected_pressure(Real pressure, Real moment_trace) {
+  return pressure / std::max(moment_trace / 3, kMomentFloor);
+}
+
 // The discrete gradient sum_j V_j (p_j - p_i) grad W_ij of a linear field is M_i grad p, with
 // M_i = sum_j V_j grad W_ij (x_j - x_i)^T and V_j = m_j / rho_j; M_i would be the identity in
 // the continuum. Each particle's pressure in the force is divided by m_i = tr(M_i) / 3 (the
@@ -23,10 +27,14 @@ constexpr Real kMomentFloor = 0.7;
 // resting column (docs/validation.md, "Hydrostatic column"). Mirror images (of the neighbours
 // and of i) enter as they do in the force pass.
 void System::compute_pressure_corrections() {
+#if defined(__AVX2__)
+  if (all_in_pressure_) return uniform_pressure_corrections();
+#endif
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
   force_pressure_.resize(n);
-  volume_.resize(n);
+  correction_input_.resize(n);
+  VolumeInput* in = correction_input_.data();
   const Real scale = sim_scale(), h = smoothing_radius();
   const Real image_bound = h / scale * kImageBoundSlack;
   const Real three_c = -spiky_.gradient_coefficient;  // 3c
@@ -39,7 +47,8 @@ void System::compute_pressure_corrections() {
   {
     // V_j once per particle, not once per pair (a division each).
 #pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i) volume_[i] = p.mass[i] / p.density[i];
+    for (Index i = 0; i < n; ++i)
+      in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i] / p.density[i]};
 #pragma omp for schedule(static)
     for (Index i = 0; i < n; ++i) {
       if (!in_pressure(i)) {
@@ -49,10 +58,11 @@ void System::compute_pressure_corrections() {
       const Vec3& xi = p.position[i];
       Real trace = 0;
       // Neighbour j at x_j: itself or its mirror image.
+      // (r as the force pass measures it: the offset in metres, then its norm.)
       auto add_neighbour = [&](Index j, const Vec3& xj) {
-        const Real r = (xj - xi).norm() * scale;
+        const Real r = ((xj - xi) * scale).norm();
         if (r >= h || r <= 0) return;
-        trace += volume_[j] * three_c * (h - r) * (h - r) * r;
+        trace += in[j].volume * three_c * (h - r) * (h - r) * r;
       };
       for (std::uint32_t k = offset[i]; k < ends[i]; ++k)
         if (in_pressure(index[k])) add_neighbour(index[k], p.position[index[k]]);
@@ -67,7 +77,7 @@ void System::compute_pressure_corrections() {
             add_neighbour(j, near[w].mirror(p.position[j]));
         }
       }
-      force_pressure_[i] = p.pressure[i] / std::max(trace / 3, kMomentFloor);
+      force_pressure_[i] = corrected_pressure(p.pressure[i], trace);
     }
   }
 }

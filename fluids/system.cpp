@@ -201,7 +201,7 @@ MemoryUsage System::memory_usage() const {
   out.add("fluid_passes.force_input", force_input_);
   out.add("fluid_passes.density_input", density_input_);
   out.add("fluid_passes.pressure_correction", force_pressure_);
-  out.add("fluid_passes.pressure_correction", volume_);
+  out.add("fluid_passes.pressure_correction", correction_input_);
   for (const auto& e : extensions_) e->add_memory_usage(out);
   return out;
 }

@@ -139,6 +139,9 @@ class System {
   template <bool kAllInPressure>
   void force_pass();
   void compute_pressure_corrections();  // force_pressure_ (fluids/pressure_correction.cpp)
+  void uniform_pressure_corrections();  // (AVX2 builds)
+  // p_i / m_i, m_i = tr(M_i) / 3 bounded below.
+  static Real corrected_pressure(Real pressure, Real moment_trace);
   // SPH acceleration plus the acceleration limit, gravity and point gravity.
   Vec3 total_acceleration(Index i, Vec3 a_sph) const;
   // Mirror images of neighbour j across a wall with i at distance d_i from it can be within
@@ -185,9 +188,12 @@ class System {
   };
   std::vector<DensityInput> density_input_;
   // solver.pressure_gradient_correction (held only where it is on): the pressure each
-  // particle pushes with, p_i / m_i, and the volumes m_i / rho_i that m_i sums.
+  // particle pushes with, p_i / m_i, and the positions and volumes m_i / rho_i m_i sums.
   std::vector<Real> force_pressure_;
-  std::vector<Real> volume_;
+  struct alignas(32) VolumeInput {
+    Real x, y, z, volume;
+  };
+  std::vector<VolumeInput> correction_input_;
   // The pressures the force passes read: p_i, or p_i / m_i where the gradient is corrected.
   const Real* force_pressure() const {
     return force_pressure_.empty() ? particles_.pressure.data() : force_pressure_.data();

@@ -277,6 +277,75 @@ void System::uniform_fluid_forces() {
     }
   }
 }
+// The moment traces of compute_pressure_corrections (fluids/pressure_correction.cpp) where
+// every material takes part in pressure, four neighbours (and their mirror images) at a
+// time: tr(M_i) = sum_j V_j 3c (h - r)^2 r. Lanes are summed in a fixed order.
+void System::uniform_pressure_corrections() {
+  ParticleSet& p = particles_;
+  const Index n = static_cast<Index>(p.size());
+  const Real scale = sim_scale(), h = smoothing_radius();
+  const Real image_bound = h / scale * kImageBoundSlack;
+  const Real three_c = -spiky_.gradient_coefficient;
+  const std::uint32_t* offset = neighbours_.offset.data();
+  const std::uint32_t* ends = neighbours_.ends();
+  const Index* index = neighbours_.index.data();
+  correction_input_.resize(n);
+  force_pressure_.resize(n);
+  VolumeInput* in = correction_input_.data();
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (Index i = 0; i < n; ++i)
+      in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i] / p.density[i]};
+    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+    for (Index i = first; i < last; ++i) {
+      const Vec3& xi = p.position[i];
+      WallList near;
+      const int walls = walls_near(i, near);
+      const NearWalls nw(near.plane, walls, xi);
+      const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
+      const __m256d vscale = _mm256_set1_pd(scale), vh = _mm256_set1_pd(h), vbound = _mm256_set1_pd(image_bound);
+      const __m256d v3c = _mm256_set1_pd(three_c), vzero = _mm256_setzero_pd(), two = _mm256_set1_pd(2.0);
+      __m256d acc = vzero;
+      // V_j 3c (h - r)^2 r where `keep` and r < h (r in metres from the offsets in scene units;
+      // the padding lanes, i itself, give r = 0 and so no term).
+      auto add = [&](__m256d dx, __m256d dy, __m256d dz, __m256d volume, __m256d keep) {
+        dx = _mm256_mul_pd(dx, vscale), dy = _mm256_mul_pd(dy, vscale), dz = _mm256_mul_pd(dz, vscale);
+        const __m256d r =
+            _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)));
+        const __m256d d = _mm256_sub_pd(vh, r);
+        const __m256d w = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(volume, v3c), d), d), r);
+        acc = _mm256_add_pd(acc, _mm256_and_pd(w, _mm256_and_pd(keep, _mm256_cmp_pd(r, vh, _CMP_LT_OQ))));
+      };
+      const std::uint32_t end = ends[i];
+      Quad q;
+      for (std::uint32_t k = offset[i]; k < end; k += 4) {
+        q.at(index, k, end, i);
+        __m256d c[4];  // x, y, z, V of the four
+        transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
+                   _mm256_load_pd(&in[q.j[3]].x), c);
+        add(_mm256_sub_pd(c[0], vxi), _mm256_sub_pd(c[1], vyi), _mm256_sub_pd(c[2], vzi), c[3], q.live);
+        for (int w = 0; w < walls; ++w) {
+          const WallLanes& wl = nw.lanes[w];
+          const __m256d dj = wl.distance(c[0], c[1], c[2]);
+          const __m256d keep =
+              _mm256_and_pd(q.live, _mm256_cmp_pd(_mm256_add_pd(nw.distance_i[w], dj), vbound, _CMP_LT_OQ));
+          if (_mm256_movemask_pd(keep) == 0) continue;
+          const __m256d t = _mm256_mul_pd(two, dj);  // the image x_j - 2 d_j n
+          add(_mm256_sub_pd(_mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx)), vxi),
+              _mm256_sub_pd(_mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny)), vyi),
+              _mm256_sub_pd(_mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz)), vzi), c[3], keep);
+        }
+      }
+      Real trace = lane_sum(acc);
+      for (int w = 0; w < walls; ++w) {  // i's own images
+        const Real r = ((near[w].mirror(xi) - xi) * scale).norm();
+        if (r < h && r > 0) trace += in[i].volume * three_c * (h - r) * (h - r) * r;
+      }
+      force_pressure_[i] = corrected_pressure(p.pressure[i], trace);
+    }
+  }
+}
 #endif
 
 }  // namespace sph

@@ -61,6 +61,17 @@ TEST(Determinism, JellyInPoolIsBitwiseEqualWithOneAndTwoThreads) {
   expect_bitwise_equal(one, two);
 }
 
+// The pressure gradient's renormalisation sums each particle's moment over its own row in
+// row order: a fluid column and a jelly in water (elastic particles in pressure, mirror
+// walls) give the same bits with 1 and 2 threads.
+TEST(Determinism, RenormalisedPressureGradientIsBitwiseEqualWithOneAndTwoThreads) {
+  TempDir dir("determinism_correction");
+  const std::string column = "scenes/validation/hydrostatic_column.json", jelly = "scenes/elastic/jelly_in_pool.json";
+  const std::string args = "--steps 150 --every 75 --set solver.pressure_gradient_correction=true";
+  expect_bitwise_equal(run_into(dir, "column1", column, 1, args), run_into(dir, "column2", column, 2, args));
+  expect_bitwise_equal(run_into(dir, "jelly1", jelly, 1, args), run_into(dir, "jelly2", jelly, 2, args));
+}
+
 // Emitters draw random directions and start points: with the scene's seed they draw the same
 // numbers every run and with any thread count. The drain removes particles (compaction), so
 // this also covers reordering after removal.
