@@ -43,8 +43,9 @@ struct SolverSettings {
   // Particles renumbered in spatial (cell) order now and then, for memory locality; results
   // follow the particles by persistent id. Off: they keep their creation order.
   bool spatial_sort = true;
-  // Corrected kernel gradients in the SPH pressure force (Bonet & Lok 1999): exact for a
-  // linear pressure field, at the cost of one more neighbour sweep per step.
+  // Renormalised kernel gradients in the SPH pressure force (the isotropic part of Bonet and
+  // Lok 1999; fluids/pressure_correction.cpp): a linear pressure field pushes with its full
+  // gradient, at the cost of one more neighbour sweep per step.
   bool pressure_gradient_correction = false;
 };
 

@@ -267,7 +267,7 @@ Ptr solver_schema() {
       typed("spatial_sort", FieldType::Boolean, true, "",
             "renumber particles in spatial order now and then (memory locality; results follow ids)"),
       typed("pressure_gradient_correction", FieldType::Boolean, false, "",
-            "corrected kernel gradients in the SPH pressure force: exact for a linear pressure field (one more neighbour sweep a step)"),
+            "renormalised kernel gradients in the SPH pressure force: a linear pressure field pushes with its full gradient (one more neighbour sweep a step)"),
       positive("spacing_scale", 1.0, "",
                "every body's and emitter's spacing, smoothing_radius and particle_radius times this (quality presets)"),
   });

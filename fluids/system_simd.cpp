@@ -1,6 +1,7 @@
-// The vectorised (AVX2) density and force passes of System for the common case: every
-// material takes part in pressure and all share one viscosity. They compute the same sums as
-// the scalar passes in fluids/system.cpp, four neighbours at a time.
+// The vectorised (AVX2) density and force passes of System, and the sweep of the pressure
+// gradient's renormalisation, for the common case: every material takes part in pressure
+// and (the force pass) all share one viscosity. They compute the same sums as the scalar
+// passes (fluids/system.cpp, fluids/pressure_correction.cpp), four neighbours at a time.
 #include <immintrin.h>
 
 #include "fluids/system.h"
@@ -277,6 +278,7 @@ void System::uniform_fluid_forces() {
     }
   }
 }
+
 // The moment traces of compute_pressure_corrections (fluids/pressure_correction.cpp) where
 // every material takes part in pressure, four neighbours (and their mirror images) at a
 // time: tr(M_i) = sum_j V_j 3c (h - r)^2 r. Lanes are summed in a fixed order.
