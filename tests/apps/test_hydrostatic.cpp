@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "cli_helpers.h"
 #include "common/scene_parse.h"
@@ -102,6 +104,36 @@ TEST(Hydrostatic, WithoutTheGradientCorrectionTheSlopeIsWithinTenPercent) {
   EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
   ASSERT_GE(c.depth.size(), 20u);
   EXPECT_NEAR(c.slope, kRho0 * kG, 0.10 * kRho0 * kG);
+}
+
+// With a material outside pressure in the table, every fluid pass takes its scalar form (the
+// vectorised ones need every material in pressure), the renormalisation's sweep too. Both
+// forms sum the same terms (in another order across the four lanes): after 20 steps of the
+// column the two runs agree, particle by particle, to round-off.
+TEST(Hydrostatic, TheScalarAndVectorisedRenormalisationsAgree) {
+  const auto& kinds = default_material_registry();
+  const std::string path = source_path("scenes/validation/hydrostatic_column.json");
+  nlohmann::json j = nlohmann::json::parse(read_text(path));
+  j["materials"]["unused_solid"] = {
+      {"kind", "elastic"}, {"youngs_modulus", 1e5}, {"poisson_ratio", 0.3}, {"density", 1000}, {"in_pressure", false}};
+  auto vectorised = build_system(load_scene(path, kinds));
+  auto scalar = build_system(parse_scene(j, path, kinds));
+  for (int s = 0; s < 20; ++s) vectorised->step(), scalar->step();
+  const ParticleSet &a = vectorised->particles(), &b = scalar->particles();
+  ASSERT_EQ(a.size(), b.size());
+  std::map<ParticleId, std::size_t> by_id;
+  for (std::size_t i = 0; i < b.size(); ++i) by_id[b.id[i]] = i;
+  Real worst_pressure = 0, worst_position = 0, largest_pressure = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t k = by_id.at(a.id[i]);
+    worst_pressure = std::max(worst_pressure, std::abs(a.pressure[i] - b.pressure[k]));
+    worst_position = std::max(worst_position, (a.position[i] - b.position[k]).norm());
+    largest_pressure = std::max(largest_pressure, std::abs(a.pressure[i]));
+  }
+  std::printf("after 20 steps: pressure within %.2g Pa of %.0f Pa, positions within %.2g m\n", worst_pressure,
+              largest_pressure, worst_position);
+  EXPECT_LT(worst_pressure, 1e-9 * largest_pressure);
+  EXPECT_LT(worst_position, 1e-12);
 }
 
 }  // namespace
