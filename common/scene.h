@@ -47,6 +47,9 @@ struct SolverSettings {
   // Lok 1999; fluids/pressure_correction.cpp): a linear pressure field pushes with its full
   // gradient, at the cost of one more neighbour sweep per step.
   bool pressure_gradient_correction = false;
+  // fluid_precision "single": the SPH force sum's pair terms in floats, eight neighbours at
+  // a time (fluids/system_simd_single.cpp), where the vectorised force pass runs.
+  bool single_precision_forces = false;
 };
 
 // FLUIDS v.2 "wave pool": one wall of the domain oscillates sinusoidally.

@@ -268,6 +268,9 @@ Ptr solver_schema() {
             "renumber particles in spatial order now and then (memory locality; results follow ids)"),
       typed("pressure_gradient_correction", FieldType::Boolean, false, "",
             "renormalised kernel gradients in the SPH pressure force: a linear pressure field pushes with its full gradient (one more neighbour sweep a step)"),
+      choice("fluid_precision", {"double", "single"}, "double",
+             "arithmetic of the SPH force sum's pair terms: single is about 1.4x faster there, to about 7 digits (each "
+             "particle's total stays double; applies where every material takes part in pressure with one viscosity)"),
       positive("spacing_scale", 1.0, "",
                "every body's and emitter's spacing, smoothing_radius and particle_radius times this (quality presets)"),
   });
@@ -527,6 +530,7 @@ Scene parse_scene(const json& j, const std::string& file, const MaterialRegistry
     o.spacing_scale = v["spacing_scale"].get<double>();
     o.spatial_sort = v["spatial_sort"].get<bool>();
     o.pressure_gradient_correction = v["pressure_gradient_correction"].get<bool>();
+    o.single_precision_forces = v["fluid_precision"].get<std::string>() == "single";
     o.smoothing_radius *= o.spacing_scale;
     o.particle_radius *= o.spacing_scale;
     if (o.dt_min > o.dt)

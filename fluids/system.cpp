@@ -199,6 +199,7 @@ MemoryUsage System::memory_usage() const {
   skin_lists_.add_memory_usage("neighbours.verlet", out);
   neighbours_.add_memory_usage("neighbours.within_h", out);
   out.add("fluid_passes.force_input", force_input_);
+  out.add("fluid_passes.force_input", force_input_single_);
   out.add("fluid_passes.density_input", density_input_);
   out.add("fluid_passes.pressure_correction", force_pressure_);
   out.add("fluid_passes.pressure_correction", correction_input_);
@@ -345,9 +346,10 @@ void System::density_pressure_pass() {
 
 void System::compute_forces() {
 #if defined(__AVX2__)
-  if (pressure_active_ && all_in_pressure_ && uniform_viscosity_)
-    uniform_fluid_forces();
-  else
+  if (pressure_active_ && all_in_pressure_ && uniform_viscosity_) {
+    if (scene_.solver.single_precision_forces) uniform_fluid_forces_single();
+    else uniform_fluid_forces();
+  } else
 #endif
   if (pressure_active_ && all_in_pressure_)
     force_pass<true>();

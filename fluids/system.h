@@ -150,6 +150,7 @@ class System {
   static constexpr Real kImageBoundSlack = 1 + 1e-9;
   void uniform_fluid_density();  // (AVX2 builds)
   void uniform_fluid_forces();   // (AVX2 builds)
+  void uniform_fluid_forces_single();  // solver.fluid_precision = "single" (AVX2 builds)
   Real choose_dt();
   void find_stable_step(StepLimit& out) const;
   void integrate();
@@ -183,6 +184,10 @@ class System {
     Real pressure, mass_over_density;
   };
   std::vector<ForceInput> force_input_;
+  struct alignas(32) ForceInputSingle {  // the same in floats (uniform_fluid_forces_single)
+    float x, y, z, vx, vy, vz, pressure, mass_over_density;
+  };
+  std::vector<ForceInputSingle> force_input_single_;
   struct alignas(32) DensityInput {
     Real x, y, z, mass;
   };

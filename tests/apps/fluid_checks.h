@@ -58,9 +58,9 @@ inline DensityStats full_support_density(const System& s, std::size_t lattice_ne
 
 // The dam break stays physical: where particles have full kernel support, the mean density
 // stays within 3% of rest and the largest within 10%, frame after frame.
-inline void check_dam_break_density(Real duration) {
-  const Scene scene = load_scene(source_path("scenes/fluids/dam_break.json"), default_material_registry(),
-                                 {"solver.duration=" + std::to_string(duration)});
+inline void check_dam_break_density(Real duration, std::vector<std::string> overrides = {}) {
+  overrides.push_back("solver.duration=" + std::to_string(duration));
+  const Scene scene = load_scene(source_path("scenes/fluids/dam_break.json"), default_material_registry(), overrides);
   auto system = build_system(scene);
   const Real rho0 = system->materials()[0].rest_density;
   const long steps = static_cast<long>(std::lround(duration / scene.solver.dt));

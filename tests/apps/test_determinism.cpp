@@ -72,6 +72,16 @@ TEST(Determinism, RenormalisedPressureGradientIsBitwiseEqualWithOneAndTwoThreads
   expect_bitwise_equal(run_into(dir, "jelly1", jelly, 1, args), run_into(dir, "jelly2", jelly, 2, args));
 }
 
+// The force sum in floats sums each particle's row in row order, eight lanes in a fixed
+// order: the dam break and the jelly in water give the same bits with 1 and 2 threads.
+TEST(Determinism, SinglePrecisionForcesAreBitwiseEqualWithOneAndTwoThreads) {
+  TempDir dir("determinism_single");
+  const std::string dam = "scenes/fluids/dam_break.json", jelly = "scenes/elastic/jelly_in_pool.json";
+  const std::string args = "--steps 150 --every 75 --set solver.fluid_precision=single";
+  expect_bitwise_equal(run_into(dir, "dam1", dam, 1, args), run_into(dir, "dam2", dam, 2, args));
+  expect_bitwise_equal(run_into(dir, "jelly1", jelly, 1, args), run_into(dir, "jelly2", jelly, 2, args));
+}
+
 // Emitters draw random directions and start points: with the scene's seed they draw the same
 // numbers every run and with any thread count. The drain removes particles (compaction), so
 // this also covers reordering after removal.

@@ -9,9 +9,9 @@ namespace {
 
 // Martin & Moyce 1952 (their Figure for a = 2.25 in, n^2 = 2): front Z = z/a against
 // T = t sqrt(2 g / a).
-TEST(MartinMoyce, SurgeFrontWithinFifteenPercentOfExperiment) {
+void check_martin_moyce(const std::vector<std::string>& overrides) {
   const Scene scene =
-      load_scene(source_path("scenes/validation/dam_break_martin_moyce.json"), default_material_registry());
+      load_scene(source_path("scenes/validation/dam_break_martin_moyce.json"), default_material_registry(), overrides);
   auto system = build_system(scene);
   const Real a = scene.bodies[0].shape->max.x() - scene.bodies[0].shape->min.x();
   const Real g = -scene.solver.gravity.z(), time_unit = std::sqrt(a / (2 * g));
@@ -27,8 +27,18 @@ TEST(MartinMoyce, SurgeFrontWithinFifteenPercentOfExperiment) {
   }
 }
 
+TEST(MartinMoyce, SurgeFrontWithinFifteenPercentOfExperiment) { check_martin_moyce({}); }
+
+// The force sum in floats (solver.fluid_precision "single") keeps the same bounds.
+TEST(MartinMoyce, SinglePrecisionForcesKeepTheFrontWithinFifteenPercent) {
+  check_martin_moyce({"solver.fluid_precision=\"single\""});
+}
+
 // The whole one-second run is in tests/apps/long/.
 TEST(DamBreak, DensityStaysNearRestThroughImpact) { check_dam_break_density(0.3); }
+TEST(DamBreak, SinglePrecisionForcesKeepTheDensityNearRest) {
+  check_dam_break_density(0.3, {"solver.fluid_precision=\"single\""});
+}
 
 }  // namespace
 }  // namespace sph::test

@@ -25,9 +25,10 @@ struct SettledColumn {
   Real slope = 0;  // least-squares dp/dd over the layers
 };
 
-SettledColumn settle(bool corrected) {
+SettledColumn settle(bool corrected, bool single_precision = false) {
   Scene scene = load_scene(source_path("scenes/validation/hydrostatic_column.json"), default_material_registry());
   scene.solver.pressure_gradient_correction = corrected;
+  scene.solver.single_precision_forces = single_precision;
   auto system = build_system(scene);
   const Real h = scene.solver.smoothing_radius, spacing = scene.bodies[0].spacing;
   const long steps = static_cast<long>(std::lround(*scene.solver.duration / scene.solver.dt));
@@ -89,6 +90,17 @@ SettledColumn settle(bool corrected) {
 TEST(Hydrostatic, KineticEnergyDecaysAndPressureSettlesToRhoGDepth) {
   const SettledColumn c = settle(true);
   // Kinetic energy decays: its mean over the last quarter is well below the first quarter's.
+  EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
+  ASSERT_GE(c.depth.size(), 20u);
+  for (std::size_t k = 0; k < c.depth.size(); ++k)
+    EXPECT_NEAR(c.pressure[k], kRho0 * kG * c.depth[k], 0.10 * kRho0 * kG * c.depth[k]) << "depth " << c.depth[k];
+  EXPECT_NEAR(c.slope, kRho0 * kG, 0.03 * kRho0 * kG);
+}
+
+// The force sum in floats (solver.fluid_precision "single") stands the column as well: the
+// same bounds as in double.
+TEST(Hydrostatic, SinglePrecisionForcesSettleToRhoGDepthToo) {
+  const SettledColumn c = settle(true, true);
   EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
   ASSERT_GE(c.depth.size(), 20u);
   for (std::size_t k = 0; k < c.depth.size(); ++k)
