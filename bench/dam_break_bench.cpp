@@ -1,6 +1,7 @@
-// The FLUIDS dam break at 16,000 and 64,000 fluid particles, on 1 and 2 threads: ms per
-// step (median over the timed steps, and the mean), ms per simulated second and the phase
-// breakdown (docs/performance.md). `make bench`.
+// The FLUIDS dam break at 16,000 and 64,000 fluid particles, on 1 and 2 threads, in double
+// and with the force sum in floats ("/single"): ms per step (median over the timed steps,
+// and the mean), ms per simulated second and the phase breakdown (docs/performance.md).
+// `make bench`.
 //
 // The particle counts come from a wider and longer tank, not a finer lattice: spacing 1.25
 // and h = 2.5 scene units (2 spacings, ~30 neighbours) as in scenes/fluids/dam_break.json,
@@ -37,11 +38,14 @@ const Case& dam_break_case(int which) {
   return cases[which];
 }
 
-void BM_DamBreak(benchmark::State& state, int which, int threads) {
+// single: the force sum's pair terms in floats (solver.fluid_precision "single").
+void BM_DamBreak(benchmark::State& state, int which, int threads, bool single) {
   const Case& c = dam_break_case(which);
   omp_set_num_threads(threads);
   const std::string path = std::string(SPH_SOURCE_DIR) + "/scenes/fluids/dam_break.json";
-  const sph::Scene scene = sph::load_scene(path, sph::default_material_registry(), c.overrides);
+  std::vector<std::string> overrides = c.overrides;
+  if (single) overrides.push_back("solver.fluid_precision=\"single\"");
+  const sph::Scene scene = sph::load_scene(path, sph::default_material_registry(), overrides);
   std::unique_ptr<sph::System> system = sph::build_system(scene);
   const long n = static_cast<long>(system->particles().size());
   if (n != c.particles) {
@@ -80,16 +84,20 @@ void BM_DamBreak(benchmark::State& state, int which, int threads) {
 }  // namespace
 
 void register_dam_break_cases() {
-  for (int which : {0, 1})
-    for (int threads : {1, 2}) {
-      const Case& c = dam_break_case(which);
-      benchmark::RegisterBenchmark(
-          ("dam_break/" + std::to_string(c.particles) + "/threads:" + std::to_string(threads)).c_str(),
-          [which, threads](benchmark::State& state) { BM_DamBreak(state, which, threads); })
-          ->Iterations(c.timed_steps)
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
-    }
+  for (bool single : {false, true})
+    for (int which : {0, 1})
+      for (int threads : {1, 2}) {
+        const Case& c = dam_break_case(which);
+        benchmark::RegisterBenchmark(("dam_break/" + std::to_string(c.particles) + (single ? "/single" : "") +
+                                      "/threads:" + std::to_string(threads))
+                                         .c_str(),
+                                     [which, threads, single](benchmark::State& state) {
+                                       BM_DamBreak(state, which, threads, single);
+                                     })
+            ->Iterations(c.timed_steps)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+      }
 }
 
 }  // namespace sph_bench

@@ -39,6 +39,11 @@ std::vector<BenchCase> make_cases() {
   cases.push_back(dam_break("dam_break/16k", 20, 32));
   cases.push_back(dam_break("dam_break/64k", 40, 64));
   cases.push_back(dam_break("dam_break/256k", 80, 128));
+  // The same two with the force sum's pair terms in floats (solver.fluid_precision).
+  for (BenchCase c : {dam_break("dam_break/16k/single", 20, 32), dam_break("dam_break/64k/single", 40, 64)}) {
+    c.overrides.push_back("solver.fluid_precision=\"single\"");
+    cases.push_back(c);
+  }
   // Elastic only: 40 x 30 x 20 falling onto the floor.
   cases.push_back({.name = "elastic_block/24k",
                    .scene = "bench/scenes/elastic_block_24k.json",
