@@ -18,6 +18,7 @@ struct QualityLevel {
   Real spacing_scale = 1;  // solver.spacing_scale: every lattice spacing, h and radius times this
   std::string dt_policy = "adaptive";
   Real courant = 0.4;
+  std::string fluid_precision = "double";  // solver.fluid_precision
 };
 
 const std::vector<QualityLevel>& quality_levels();

@@ -392,7 +392,7 @@ const Schema& scene_schema() {
     std::vector<std::string> levels;
     for (const auto& l : quality_levels()) levels.push_back(l.name);
     t.field(opt(typed("name", FieldType::String, nullptr, "", "scene name (default: the file name without .json)")))
-        .field(opt(choice("quality", levels, nullptr, "a quality preset: spacing scale, step policy, elastic neighbour cap")))
+        .field(opt(choice("quality", levels, nullptr, "a quality preset: spacing scale, step policy, fluid precision, elastic neighbour cap")))
         .field(opt(typed("description", FieldType::String, nullptr, "", "free text")))
         .field(nested("units", FieldType::Object, json::object(), units_schema(), "units"))
         .field(nested("solver", FieldType::Object, nullptr, solver_schema(), "solver settings"))

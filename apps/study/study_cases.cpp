@@ -152,6 +152,7 @@ Outcome run_dam_break(const std::string& source_dir, const Setting& s) {
   j["domain"]["max"][1] = j["domain"]["max"][1].get<Real>() * channel;
   j["solver"]["smoothing_radius"] = j["solver"]["smoothing_radius"].get<Real>() * f;
   j["solver"]["particle_radius"] = j["solver"]["particle_radius"].get<Real>() * f;
+  if (s.single_precision) j["solver"]["fluid_precision"] = "single";
   apply_step_policy(j, s);
   auto system = build(j, file);
   const Shape& column = *system->scene().bodies[0].shape;

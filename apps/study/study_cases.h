@@ -1,6 +1,6 @@
 // The three experiments of the speed/accuracy trade study (`sph study`, issue 7): each runs a
 // shipped scene at one setting of the knobs users trade (particle spacing, the adaptive step's
-// Courant number, the elastic neighbour cap) and returns its error against a reference and
+// Courant number, the elastic neighbour cap, the fluid's precision) and returns its error against a reference and
 // its cost.
 #pragma once
 
@@ -17,6 +17,7 @@ struct Setting {
   Real courant = 0.4;       // C of the adaptive step (solver.dt_policy "adaptive")
   int neighbour_cap = -1;   // elastic nearest-N cap: -1 the scene's, 0 all within the support
   Real kernel_support = 0;  // elastic kernel support in spacings: 0 the scene's
+  bool single_precision = false;  // the fluid's force sum in floats (solver.fluid_precision)
   // A quality preset (common/quality.h): when set, it alone chooses the spacing scale, the
   // step policy and the elastic cap (the knobs above stay at their defaults).
   std::string quality;

@@ -65,8 +65,15 @@ std::vector<StudyPoint> study_plan(bool small) {
       small ? std::vector<Real>{2.0, 1.5, 1.0} : std::vector<Real>{2.0, 1.5, 1.0, 0.75, 0.5};
   for (Real f : dam_factors)
     plan.push_back(point("dam_break", "spacing", across(24 / f), {f, 0.4, -1, 0}));
-  if (!small)
+  if (!small) {
     for (Real c : {0.2, 0.8}) plan.push_back(point("dam_break", "courant", courant_label(c), {1.0, c, -1, 0}));
+    // The force sum in floats (solver.fluid_precision "single") at 24 (the scene) and 32 across.
+    for (Real f : {1.0, 0.75}) {
+      Setting s{f, 0.4, -1, 0};
+      s.single_precision = true;
+      plan.push_back(point("dam_break", "precision", "single, " + across(24 / f), s));
+    }
+  }
   // (c) The fibre sheet: spacing 0.05, 0.025 (the scene), 0.0167, 0.0125 m; C at 0.025.
   if (!small) {
     for (Real f : {2.0, 1.0, 2.0 / 3, 0.5}) {
@@ -125,6 +132,7 @@ nlohmann::json to_json(const StudyPoint& p) {
       {"courant", p.setting.courant},
       {"neighbour_cap", p.setting.neighbour_cap},
       {"kernel_support", p.setting.kernel_support},
+      {"fluid_precision", p.setting.single_precision ? "single" : "double"},
       {"quality", p.setting.quality},
       {"stable", o.stable},
       {"particles", o.particles},

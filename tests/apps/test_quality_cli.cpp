@@ -15,8 +15,10 @@ TEST(QualityPresets, ShapeTheJellyAsDocumented) {
     const char* level;
     nlohmann::json neighbours;
     double courant;
+    const char* fluid_precision;
   };
-  const Expect levels[] = {{"interactive", 12, 0.6}, {"balanced", 20, 0.4}, {"accurate", "all", 0.25}};
+  const Expect levels[] = {
+      {"interactive", 12, 0.6, "single"}, {"balanced", 20, 0.4, "double"}, {"accurate", "all", 0.25, "double"}};
   long plain_particles = 0;
   {
     TempDir run("quality_none");
@@ -33,6 +35,7 @@ TEST(QualityPresets, ShapeTheJellyAsDocumented) {
     EXPECT_EQ(scene["materials"]["jelly"]["neighbours"], e.neighbours) << e.level;
     EXPECT_EQ(scene["solver"]["dt_policy"], "adaptive");
     EXPECT_EQ(scene["solver"]["courant"], e.courant);
+    EXPECT_EQ(scene["solver"]["fluid_precision"], e.fluid_precision);
     const double scale = scene["solver"]["spacing_scale"];
     const long particles = nlohmann::json::parse(read_text(run.path / "summary.json"))["particles"]["total"];
     // An 8 x 8 x 10 block: the count goes as 1 / scale^3, to the lattice's rounding.

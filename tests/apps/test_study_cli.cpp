@@ -13,7 +13,7 @@ TEST(StudyCommand, BadOptionsExitTwoBeforeRunning) {
   EXPECT_NE(r.out.find("--only: not a regular expression"), std::string::npos) << r.out;
   r = run_sph("study --only 'no such point' --out " + out.str());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.out.find("matches none of the 34 points"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("matches none of the 36 points"), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(out.path / "study.json"));
 }
 

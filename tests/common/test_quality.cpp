@@ -40,9 +40,13 @@ TEST(QualityPreset, FillsSpacingStepPolicyAndKindDefaults) {
   const Scene plain = parse_scene(scene(""), "s.json", kinds);
   EXPECT_FALSE(plain.solver.adaptive_dt);
   EXPECT_EQ(plain.solver.spacing_scale, 1.0);
+  EXPECT_FALSE(plain.solver.single_precision_forces);
   const Scene s = parse_scene(scene("interactive"), "s.json", kinds);
   const QualityLevel& level = *find_quality_level("interactive");
   EXPECT_TRUE(s.solver.adaptive_dt);
+  EXPECT_TRUE(s.solver.single_precision_forces);  // interactive's floats; the others keep double
+  EXPECT_FALSE(parse_scene(scene("balanced"), "s.json", kinds).solver.single_precision_forces);
+  EXPECT_FALSE(parse_scene(scene("accurate"), "s.json", kinds).solver.single_precision_forces);
   EXPECT_EQ(s.solver.courant, level.courant);
   EXPECT_EQ(s.solver.spacing_scale, level.spacing_scale);
   // Every lattice length follows the scale, so each particle keeps its neighbours in h.
@@ -62,7 +66,9 @@ TEST(QualityPreset, ExplicitFieldsAndSetOverridesWin) {
   j["solver"]["courant"] = 0.3;
   apply_set(j, "solver.dt_policy=fixed", "s.json");
   apply_set(j, "solver.spacing_scale=1", "s.json");
+  apply_set(j, "solver.fluid_precision=\"single\"", "s.json");
   const Scene s = parse_scene(j, "s.json", kinds);
+  EXPECT_TRUE(s.solver.single_precision_forces);
   EXPECT_EQ(s.solver.courant, 0.3);
   EXPECT_FALSE(s.solver.adaptive_dt);
   EXPECT_DOUBLE_EQ(s.bodies[0].spacing, 0.02);

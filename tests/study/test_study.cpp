@@ -36,5 +36,18 @@ TEST(Study, SmallConfigurationErrorsFallAsResolutionRises) {
   EXPECT_EQ(dam[2]->error_vs_finest, 0.0);  // the finest is the reference
 }
 
+// The whole study sweeps the fluid's precision on the dam break: the float force sum at the
+// scene's spacing and at the next finer one, every other point in double.
+TEST(Study, TheWholePlanSweepsTheFluidPrecision) {
+  int single = 0;
+  for (const StudyPoint& p : study_plan(false)) {
+    EXPECT_EQ(p.setting.single_precision, p.knob == "precision") << p.experiment << " " << p.label;
+    if (!p.setting.single_precision) continue;
+    ++single;
+    EXPECT_EQ(p.experiment, "dam_break");
+  }
+  EXPECT_EQ(single, 2);
+}
+
 }  // namespace
 }  // namespace sph::study
