@@ -424,6 +424,21 @@ void System::force_pass() {
   }
 }
 
+void System::add_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu,
+                                  Vec3& sum) const {
+  const ParticleSet& p = particles_;
+  const Vec3 &xi = p.position[i], &vi = p.velocity_eval[i];
+  const Real scale = sim_scale(), h = smoothing_radius();
+  for (int w = 0; w < walls; ++w) {
+    const Vec3 rij = (xi - near[w].mirror(xi)) * scale;
+    const Real r = rij.norm();
+    if (r >= h) continue;
+    Vec3 term = (-(pressure_i + pressure_i)) * spiky_.gradient(rij, r);
+    if (mu > 0) term += (mu * viscosity_.laplacian(r)) * (near[w].mirror_velocity(vi) - vi);
+    sum += term * (p.mass[i] / p.density[i]);
+  }
+}
+
 Vec3 System::total_acceleration(Index i, Vec3 a_sph) const {
   // The FLUIDS "speed limit" caps the SPH acceleration, not the velocity.
   const Real limit = scene_.solver.acceleration_limit;

@@ -142,6 +142,10 @@ class System {
   void uniform_pressure_corrections();  // (AVX2 builds)
   // p_i / m_i, m_i = tr(M_i) / 3 bounded below.
   static Real corrected_pressure(Real pressure, Real moment_trace);
+  // Adds to `sum` the pressure and viscosity terms, times m_i / rho_i, of particle i's own
+  // mirror images across the `walls` walls near it, in wall order (the vectorised force
+  // passes add them after their lanes; mu: the one viscosity those passes assume).
+  void add_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu, Vec3& sum) const;
   // SPH acceleration plus the acceleration limit, gravity and point gravity.
   Vec3 total_acceleration(Index i, Vec3 a_sph) const;
   // Mirror images of neighbour j across a wall with i at distance d_i from it can be within

@@ -266,14 +266,7 @@ void System::uniform_fluid_forces() {
         }
       }
       Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
-      for (int w = 0; w < walls; ++w) {  // i's own images
-        const Vec3 rij = (xi - near[w].mirror(xi)) * scale;
-        const Real r = rij.norm();
-        if (r >= h) continue;
-        Vec3 term = (-(pi + pi)) * spiky.gradient(rij, r);
-        if (viscous) term += (mu * viscosity.laplacian(r)) * (near[w].mirror_velocity(vi) - vi);
-        sum += term * in[i].mass_over_density;
-      }
+      add_own_image_forces(i, near, walls, pi, mu, sum);
       p.acceleration[i] = total_acceleration(i, sum / rhoi);
     }
   }

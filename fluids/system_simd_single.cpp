@@ -113,7 +113,6 @@ void System::uniform_fluid_forces_single() {
     const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
-      const Vec3& vi = p.velocity_eval[i];
       const Real pi = pressure[i], rhoi = p.density[i];
       WallList near;
       const int walls = walls_near(i, near);
@@ -185,14 +184,7 @@ void System::uniform_fluid_forces_single() {
         }
       }
       Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
-      for (int w = 0; w < walls; ++w) {  // i's own images, in double as in uniform_fluid_forces
-        const Vec3 rij = (xi - near[w].mirror(xi)) * scale;
-        const Real r = rij.norm();
-        if (r >= h) continue;
-        Vec3 term = (-(pi + pi)) * spiky.gradient(rij, r);
-        if (viscous) term += (mu * viscosity.laplacian(r)) * (near[w].mirror_velocity(vi) - vi);
-        sum += term * (p.mass[i] / rhoi);
-      }
+      add_own_image_forces(i, near, walls, pi, mu, sum);  // in double, as uniform_fluid_forces
       p.acceleration[i] = total_acceleration(i, sum / rhoi);
     }
   }
