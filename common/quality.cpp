@@ -4,7 +4,7 @@ namespace sph {
 
 // Chosen from the trade study (docs/speed-accuracy.md, "Quality presets"): interactive
 // trades the spacing (1.5 times: 3.4 times fewer particles in 3-D), a larger step and the
-// fluid's force sum in floats (the same dam-break front at 0.72 of the cost) for speed;
+// fluid's force sum in floats (the same dam-break front at 0.72 to 0.83 of the cost) for speed;
 // accurate a finer lattice and a smaller step.
 const std::vector<QualityLevel>& quality_levels() {
   static const std::vector<QualityLevel> levels = {

@@ -1,7 +1,7 @@
 // The three experiments of the speed/accuracy trade study (`sph study`, issue 7): each runs a
 // shipped scene at one setting of the knobs users trade (particle spacing, the adaptive step's
-// Courant number, the elastic neighbour cap, the fluid's precision) and returns its error against a reference and
-// its cost.
+// Courant number, the elastic neighbour cap, the fluid's precision) and returns its error
+// against a reference and its cost.
 #pragma once
 
 #include <string>
@@ -19,7 +19,8 @@ struct Setting {
   Real kernel_support = 0;  // elastic kernel support in spacings: 0 the scene's
   bool single_precision = false;  // the fluid's force sum in floats (solver.fluid_precision)
   // A quality preset (common/quality.h): when set, it alone chooses the spacing scale, the
-  // step policy and the elastic cap (the knobs above stay at their defaults).
+  // step policy, the fluid's precision and the elastic cap (the knobs above stay at their
+  // defaults).
   std::string quality;
 };
 

@@ -122,6 +122,13 @@ void run_study(std::vector<StudyPoint>& points, const std::string& source_dir, b
 
 namespace {
 
+// What the point's fluid ran in: its own knob, or what its quality preset chose.
+std::string fluid_precision(const Setting& s) {
+  if (const QualityLevel* level = s.quality.empty() ? nullptr : find_quality_level(s.quality))
+    return level->fluid_precision;
+  return s.single_precision ? "single" : "double";
+}
+
 nlohmann::json to_json(const StudyPoint& p) {
   const Outcome& o = p.outcome;
   nlohmann::json j = {
@@ -132,7 +139,7 @@ nlohmann::json to_json(const StudyPoint& p) {
       {"courant", p.setting.courant},
       {"neighbour_cap", p.setting.neighbour_cap},
       {"kernel_support", p.setting.kernel_support},
-      {"fluid_precision", p.setting.single_precision ? "single" : "double"},
+      {"fluid_precision", fluid_precision(p.setting)},
       {"quality", p.setting.quality},
       {"stable", o.stable},
       {"particles", o.particles},
