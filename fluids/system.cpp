@@ -344,9 +344,17 @@ void System::density_pressure_pass() {
   }
 }
 
+bool System::vectorised_force_pass() const {
+#if defined(__AVX2__)
+  return pressure_active_ && all_in_pressure_ && uniform_viscosity_;
+#else
+  return false;
+#endif
+}
+
 void System::compute_forces() {
 #if defined(__AVX2__)
-  if (pressure_active_ && all_in_pressure_ && uniform_viscosity_) {
+  if (vectorised_force_pass()) {
     if (scene_.solver.single_precision_forces) uniform_fluid_forces_single();
     else uniform_fluid_forces();
   } else

@@ -52,6 +52,9 @@ class System {
   ParticleSet& particles() { return particles_; }
   const ParticleSet& particles() const { return particles_; }
   const Scene& scene() const { return scene_; }
+  // Whether this scene's force pass is the vectorised one, the pass solver.fluid_precision
+  // "single" applies to (an AVX2 build, SPH pressure on every material, one viscosity).
+  bool vectorised_force_pass() const;
   const std::vector<MaterialInfo>& materials() const { return materials_; }
   // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()).
   const SpatialHash& hash() const { return hash_; }

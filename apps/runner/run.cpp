@@ -475,6 +475,15 @@ void warn_if_past_step_limit(const System& system) {
                system.dt(), limit.dt, limit.what.c_str(), system.dt() / limit.dt);
 }
 
+// solver.fluid_precision "single" where the scalar force pass runs changes nothing: say so.
+void warn_if_precision_unused(const System& system) {
+  if (!system.scene().solver.single_precision_forces || system.vectorised_force_pass()) return;
+  std::fprintf(stderr,
+               "sph: warning: solver.fluid_precision \"single\" has no effect on this scene: it applies to the "
+               "vectorised force pass, which needs every material in SPH pressure with one viscosity (and an AVX2 "
+               "build); the forces stay double\n");
+}
+
 // Frame files (frame_NNNNNN.*) numbered `first` or later, and any file left under a
 // temporary name, removed: what a run wrote after its checkpoint.
 void remove_frames_from(const fs::path& frames, int first) {
@@ -586,6 +595,7 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& s
       throw InputError("--format", "expected vtp, ply or both, got '" + format + "'");
     system = build_system(scene, BuildOptions{o.max_particles});
     warn_if_past_step_limit(*system);
+    warn_if_precision_unused(*system);
     dir = o.out_dir.empty() ? fs::path("out") / scene.name : fs::path(o.out_dir);
     if (out_dir_used) *out_dir_used = dir.string();
     prepare_out_dir(dir, o.force);
@@ -608,6 +618,7 @@ int validate_command(const std::string& scene_path, const std::vector<std::strin
     const Scene scene = load_scene(scene_path, registry, sets);
     const auto system = build_system(scene, BuildOptions{max_particles});
     warn_if_past_step_limit(*system);
+    warn_if_precision_unused(*system);
     std::printf("%s: valid, %zu particles\n", scene_path.c_str(), system->particles().size());
     return kExitOk;
   } catch (const std::exception& e) {

@@ -72,5 +72,21 @@ TEST(SinglePrecisionForces, TheScalarPassStaysDouble) {
   EXPECT_EQ(scalar.worst, 0.0);
 }
 
+// `sph validate` (and `sph run`) warn where the option cannot take effect: a scene whose
+// force pass is the scalar one (the hanging sheet: elastic, outside SPH pressure), and not
+// where it applies (the dam break) or where it is not asked for.
+TEST(SinglePrecisionForces, AreReportedUnusedWhereTheScalarPassRuns) {
+  const std::string single = " --set solver.fluid_precision=single";
+  const std::string warning = "fluid_precision \"single\" has no effect";
+  const CommandResult sheet = run_sph("validate " + source_path("scenes/elastic/hanging_sheet.json") + single);
+  EXPECT_EQ(sheet.exit_code, 0) << sheet.out;
+  EXPECT_NE(sheet.out.find(warning), std::string::npos) << sheet.out;
+  const CommandResult plain = run_sph("validate " + source_path("scenes/elastic/hanging_sheet.json"));
+  EXPECT_EQ(plain.out.find(warning), std::string::npos) << plain.out;
+  const CommandResult dam = run_sph("validate " + source_path("scenes/fluids/dam_break.json") + single);
+  EXPECT_EQ(dam.exit_code, 0) << dam.out;
+  EXPECT_EQ(dam.out.find(warning), std::string::npos) << dam.out;
+}
+
 }  // namespace
 }  // namespace sph::test
