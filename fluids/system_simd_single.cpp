@@ -150,10 +150,11 @@ void System::uniform_fluid_forces_single() {
           ty = _mm256_add_ps(ty, _mm256_mul_ps(lap, _mm256_sub_ps(vy, vvyi)));
           tz = _mm256_add_ps(tz, _mm256_mul_ps(lap, _mm256_sub_ps(vz, vvzi)));
         }
-        const __m256 q = _mm256_and_ps(qj, inside);
-        ax = _mm256_add_ps(ax, _mm256_mul_ps(tx, q));
-        ay = _mm256_add_ps(ay, _mm256_mul_ps(ty, q));
-        az = _mm256_add_ps(az, _mm256_mul_ps(tz, q));
+        // Masked after the product, as in uniform_fluid_forces: a lane past the row's end reads
+        // particle 0, whose NaN (an unstable run) must not reach this particle's sum.
+        ax = _mm256_add_ps(ax, _mm256_and_ps(_mm256_mul_ps(tx, qj), inside));
+        ay = _mm256_add_ps(ay, _mm256_and_ps(_mm256_mul_ps(ty, qj), inside));
+        az = _mm256_add_ps(az, _mm256_and_ps(_mm256_mul_ps(tz, qj), inside));
       };
       const std::uint32_t end = ends[i];
       Octet o;
