@@ -70,7 +70,8 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   strain_.assign(n, Mat3::Zero());
   stress_.assign(n, Mat3::Zero());
   stress_term_.assign(n, Mat43::Zero());
-  hourglass_predictor_.assign(n, Mat43::Identity());
+  hourglass_predictor_.assign(n, Mat43::Zero());
+  hourglass_spring_.assign(n, HourglassSpring{});
   damping_power_.assign(n, 0);
   strain_rate_.assign(n, 0);
   for (const auto& e : params_)
@@ -123,7 +124,7 @@ void ElasticSolid::refresh_entries(Index s) {
     const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
     entry_weight_[k] = mass_[t] * pair_w_[pk];
     entry_gradient_[k] = volume_[t] * pair_dw_[pk];
-    entry_hourglass_[k] = 0.5 * volume_[t] * pair_hourglass_[pk];
+    entry_volume_[k] = pairs_.pairs[pk].a == s ? volume_[t] : -volume_[t];
   }
 }
 
@@ -131,7 +132,7 @@ void ElasticSolid::refresh_all_entries() {
   const std::size_t entries = pairs_.pair_ids.size();
   entry_weight_.resize(entries);
   entry_gradient_.resize(entries);
-  entry_hourglass_.resize(entries);
+  entry_volume_.resize(entries);
   const Index n = static_cast<Index>(pairs_.slots());
 #pragma omp parallel for schedule(static)
   for (Index s = 0; s < n; ++s) refresh_entries(s);
@@ -189,7 +190,11 @@ ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>&
   // -R^T C_x L^T - B L^T, where B L^T (the identity, or the projector of a pseudo-inverse)
   // was kept from the reference state.
   const Vec4 xi = x[s], vi = v[s], Xi = reference4_[s];
-  Mat43 A = Mat43::Zero(), Cx = Mat43::Zero(), Cv = Mat43::Zero();
+  // The columns of A, C_x and C_v as separate registers: zeroing whole Mat43s compiled to
+  // three rep stos, an eighth of this function's time.
+  Vec4 a0 = Vec4::Zero(), a1 = Vec4::Zero(), a2 = Vec4::Zero();
+  Vec4 cx0 = Vec4::Zero(), cx1 = Vec4::Zero(), cx2 = Vec4::Zero();
+  Vec4 cv0 = Vec4::Zero(), cv1 = Vec4::Zero(), cv2 = Vec4::Zero();
   SlotState st;
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index t = pairs_.other_slot[k];
@@ -201,19 +206,22 @@ ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>&
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
       if ((x[t] - xi).squaredNorm() > limit * limit) st.overstretched = true;
     }
-    for (int col = 0; col < 3; ++col) {
-      A.col(col) += X[col] * xm;
-      Cx.col(col) += X[col] * xc;
-      Cv.col(col) += X[col] * vc;
-    }
+    a0 += X[0] * xm, a1 += X[1] * xm, a2 += X[2] * xm;
+    cx0 += X[0] * xc, cx1 += X[1] * xc, cx2 += X[2] * xc;
+    cv0 += X[0] * vc, cv1 += X[1] * vc, cv2 += X[2] * vc;
   }
-  const RotationResult rot = extract_rotation(A.topRows<3>(), warm_start);
+  Mat3 A, Cx, Cv;
+  A << a0.head<3>(), a1.head<3>(), a2.head<3>();
+  Cx << cx0.head<3>(), cx1.head<3>(), cx2.head<3>();
+  Cv << cv0.head<3>(), cv1.head<3>(), cv2.head<3>();
+  const RotationResult rot = extract_rotation(A, warm_start);
   st.used_svd = rot.used_svd;
   st.rotation = rot.rotation;
   const Mat3& R = rot.rotation;
   const Mat3& L = correction_[s];
-  st.grad_u = -(R.transpose() * Cx.topRows<3>()) * L.transpose() - reference_projector_[s];
-  st.grad_v = -(R.transpose() * Cv.topRows<3>()) * L.transpose();
+  const Mat43 RT = padded(R.transpose());
+  st.grad_u = -padded_product(padded_product(RT, Cx), L.transpose()).topRows<3>() - reference_projector_[s];
+  st.grad_v = -padded_product(padded_product(RT, Cv), L.transpose()).topRows<3>();
   st.strain = symmetric_part(st.grad_u);
   const Mat3 eps_rate = symmetric_part(st.grad_v);
   const Mat3 sigma_elastic = hooke(e, st.strain);
@@ -255,7 +263,8 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.pair_lists", pairs_.other_slot);
   out.add("elastic.entry_kernel_data", entry_weight_);
   out.add("elastic.entry_kernel_data", entry_gradient_);
-  out.add("elastic.entry_kernel_data", entry_hourglass_);
+  out.add("elastic.entry_kernel_data", entry_volume_);
+  out.add("elastic.pair_forces", pair_force_);
   // Per slot.
   out.add("elastic.slots", particle_);
   out.add("elastic.slots", slot_of_);
@@ -277,6 +286,7 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.state_matrices", deformation_);
   out.add("elastic.force_inputs", stress_term_);
   out.add("elastic.force_inputs", hourglass_predictor_);
+  out.add("elastic.force_inputs", hourglass_spring_);
   out.add("elastic.slots", damping_power_);
   out.add("elastic.slots", strain_rate_);
 }
@@ -341,8 +351,11 @@ void ElasticSolid::store(Index s, const SlotState& st) {
   rotation_[s] = R;
   strain_[s] = st.strain;
   stress_[s] = st.stress;
-  stress_term_[s] << R * st.stress * correction_[s], Eigen::RowVector3d::Zero();
-  hourglass_predictor_[s] << R * (Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v), Eigen::RowVector3d::Zero();
+  const Mat43 R4 = padded(R);
+  stress_term_[s] = padded_product(padded_product(R4, st.stress), correction_[s]);
+  const Real k = e.hourglass * e.youngs_modulus;  // read every step: the viewer may change E
+  hourglass_spring_[s] = {k, k * e.damping_time};
+  hourglass_predictor_[s] = k * padded_product(R4, Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v);
   damping_power_[s] = st.damping_power;
   strain_rate_[s] = st.strain_rate;
   if (!deformation_.empty()) deformation_[s] = R * (Mat3::Identity() + st.grad_u);
@@ -420,51 +433,61 @@ void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
       pairs_.other_slot[w] = pairs_.other_slot[k];
       entry_weight_[w] = entry_weight_[k];
       entry_gradient_[w] = entry_gradient_[k];
-      entry_hourglass_[w] = entry_hourglass_[k];
+      entry_volume_[w] = entry_volume_[k];
       ++w;
     }
     pairs_.end[s] = w;
   }
 }
 
+// The force of pair k = (a, b) on its first end a per unit of V_a V_b (the second end takes
+// its negative), from this step's stress terms and predictors.
+inline Vec4 ElasticSolid::pair_force(Index k) const {
+  if (visibility_[k] >= 1) return Vec4::Zero();  // torn: in neither end's list
+  const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
+  const Vec4 X = reference4_[b] - reference4_[a];
+  // f_a = -V_a sum_b V_b (W'/r) (Q_a + Q_b) X_ba, Q = R sigma L: minus the gradient of
+  // sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered
+  // over the symmetric pairs; the pair's two terms are exact negatives of each other.
+  const Mat43 Q = stress_term_[a] + stress_term_[b];
+  Vec4 force = -pair_dw_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
+  if (!any_hourglass_) return force;
+  // Ganzenmuller 2015 eq. 19: the error of predicting x_ba from each end's deformation
+  // gradient, along the pair, pushed back by a spring scaled like E. Its rate (the same
+  // prediction for velocities) is damped with the material's damping time, so hourglass
+  // modes, which have no strain rate, are damped too. With P = F + t_d R grad v and
+  // k = hourglass E, the spring is the sum over both ends of k (P X_ba - x_ba - t_d v_ba) . d
+  // along d = x_ba / |x_ba|: one dot with x_ba over |x_ba|^2 once the ends' errors are
+  // summed, their k already in the stored k P.
+  const Vec4 x = current_[b] - current_[a];
+  const Real length2 = x.squaredNorm();
+  if (!(length2 > 0)) return force;
+  const Vec4 v = velocity_[b] - velocity_[a];
+  const HourglassSpring &ka = hourglass_spring_[a], &kb = hourglass_spring_[b];
+  const Mat43 P = hourglass_predictor_[a] + hourglass_predictor_[b];
+  const Vec4 error = P.col(0) * X[0] + P.col(1) * X[1] + P.col(2) * X[2] - (ka.stiffness + kb.stiffness) * x -
+                     (ka.damping + kb.damping) * v;
+  return force - (0.5 * pair_hourglass_[k] * error.dot(x) / length2) * x;
+}
+
 void ElasticSolid::accumulate_forces(System& system) {
   ParticleSet& p = system.particles();
   const Index n = static_cast<Index>(particle_.size());
-#pragma omp parallel for schedule(static)  // the slots update_state gave this thread
-  for (Index s = 0; s < n; ++s) {
-    const ElasticParams& ei = params_of(s);
-    const Vec4 xi = current_[s], vi = velocity_[s], Xi = reference4_[s];
-    const Mat43& Qi = stress_term_[s];
-    Vec4 elastic = Vec4::Zero(), hourglass = Vec4::Zero();
-    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
-      const Index t = pairs_.other_slot[k];
-      const Vec4 X = reference4_[t] - Xi;
-      // f_i = -V_i sum_j V_j (W'/r) (Q_i + Q_j) X_ji, Q = R sigma L: minus the gradient of
-      // sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered
-      // over the symmetric pairs; the pair's two terms are exact negatives of each other.
-      const Mat43 Q = Qi + stress_term_[t];
-      elastic -= entry_gradient_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
-      if (!any_hourglass_) continue;
-      // Ganzenmuller 2015 eq. 19: the error of predicting x_ji from each end's deformation
-      // gradient, along the pair, pushed back by a spring scaled like E. Its rate (the same
-      // prediction for velocities) is damped with the material's damping time, so hourglass
-      // modes, which have no strain rate, are damped too.
-      const Vec4 x = current_[t] - xi;
-      const Real len = x.norm();
-      if (!(len > 0)) continue;
-      const ElasticParams& ej = params_of(t);
-      // With P = F + t_d R grad v, each end's error along the pair, damping included, is
-      // (P X_ji - x_ji - t_d v_ji) . dir.
-      const Vec4 dir = x / len, v = velocity_[t] - vi;
-      const Mat43 &Pi = hourglass_predictor_[s], &Pj = hourglass_predictor_[t];
-      const Vec4 PiX = Pi.col(0) * X[0] + Pi.col(1) * X[1] + Pi.col(2) * X[2];
-      const Vec4 PjX = Pj.col(0) * X[0] + Pj.col(1) * X[1] + Pj.col(2) * X[2];
-      const Real di = (PiX - x - ei.damping_time * v).dot(dir);
-      const Real dj = (PjX - x - ej.damping_time * v).dot(dir);
-      const Real stiffness = ei.hourglass * ei.youngs_modulus * di + ej.hourglass * ej.youngs_modulus * dj;
-      hourglass -= (entry_hourglass_[k] * stiffness) * dir;
+  const Index pairs = static_cast<Index>(pairs_.pairs.size());
+  pair_force_.resize(pairs);
+  // Each pair's force once, then each slot gathers its pairs' in list order (the same bits
+  // at any thread count): half the work of forming every pair's terms from both ends.
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (Index k = 0; k < pairs; ++k) pair_force_[k] = pair_force(k);
+#pragma omp for schedule(static)  // the slots update_state gave this thread
+    for (Index s = 0; s < n; ++s) {
+      Vec4 force = Vec4::Zero();
+      for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k)
+        force += entry_volume_[k] * pair_force_[pairs_.pair_ids[k]];
+      p.acceleration[particle_[s]] += (volume_[s] / mass_[s]) * force.head<3>();
     }
-    p.acceleration[particle_[s]] += (volume_[s] / mass_[s]) * (elastic + hourglass).head<3>();
   }
 }
 
@@ -501,6 +524,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(stress_);
   permute(stress_term_);
   permute(hourglass_predictor_);
+  permute(hourglass_spring_);
   permute(damping_power_);
   permute(strain_rate_);
   permute(reference_pair_count_);

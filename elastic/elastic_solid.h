@@ -13,13 +13,11 @@
 #include <vector>
 
 #include "elastic/elastic_material.h"
+#include "elastic/padded_matrix.h"
 #include "elastic/reference_pairs.h"
 #include "fluids/extension.h"
 
 namespace sph {
-
-using Vec4 = Eigen::Matrix<Real, 4, 1>;   // a Vec3 padded to one AVX register
-using Mat43 = Eigen::Matrix<Real, 4, 3>;  // a Mat3 with padded columns
 
 class ElasticSolid : public Extension {
  public:
@@ -122,6 +120,7 @@ class ElasticSolid : public Extension {
   };
   // Rotation, gradients, strain and stress of slot s at positions x and velocities v.
   SlotState evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, const Mat3& warm_start) const;
+  [[gnu::always_inline]] Vec4 pair_force(Index k) const;
   void compute_kernel_data();
   void compute_pair_kernel_data(std::size_t k);
   void compute_corrections();
@@ -151,9 +150,11 @@ class ElasticSolid : public Extension {
   std::vector<Real> visibility_;      // A per pair (paper eq. 1); 0 unless something tears
   // Per list entry (the layout of pairs_.pair_ids), what the pair sweeps of its slot read,
   // so they stream through memory instead of looking pairs up by id: for entry k of slot s,
-  // pair p to slot t, m_t W_p, V_t W'_p / r and V_t W_p / (2 r^2) (the products those sweeps
-  // form, so the same bits). Derived: rebuilt whenever the lists or the kernel data change.
-  std::vector<Real> entry_weight_, entry_gradient_, entry_hourglass_;
+  // pair p to slot t, m_t W_p and V_t W'_p / r (the products those sweeps form), and V_t
+  // signed as the pair's force acts on s (+ where s is the pair's first end). Derived:
+  // rebuilt whenever the lists or the kernel data change.
+  std::vector<Real> entry_weight_, entry_gradient_, entry_volume_;
+  std::vector<Vec4> pair_force_;  // scratch of accumulate_forces: pair_force(k) per pair
 
   std::vector<Index> particle_;       // slot -> particle index
   std::vector<Index> slot_of_;        // particle index -> slot or -1
@@ -170,10 +171,14 @@ class ElasticSolid : public Extension {
   std::vector<Mat3> rotation_;        // R (also the warm start of the next step)
   std::vector<Mat3> strain_, stress_;
   std::vector<Mat43> stress_term_;    // Q = R sigma L, what a neighbour's force reads
-  // P = R (I + grad u + t_d grad v): the deformation gradient F = R (I + grad u) and, times
-  // the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
-  // with it.
+  // k P, P = R (I + grad u + t_d grad v): the deformation gradient F = R (I + grad u) and,
+  // times the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
+  // with it. k = hourglass E, the slot's spring (Pa), as in hourglass_spring_.
   std::vector<Mat43> hourglass_predictor_;
+  struct HourglassSpring {
+    Real stiffness = 0, damping = 0;  // k and k t_d
+  };
+  std::vector<HourglassSpring> hourglass_spring_;  // derived from the parameters in update_state
   std::vector<Real> damping_power_;   // V sigma_damping : d eps/dt
   std::vector<Real> strain_rate_;
   std::vector<std::uint16_t> reference_pair_count_;  // pairs each slot had at the start

@@ -1,6 +1,7 @@
 #include "elastic/rotation.h"
 
-#include <Eigen/Geometry>
+#include "elastic/padded_matrix.h"
+
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -37,9 +38,10 @@ Mat3 svd_rotation(const Mat3& A) {
   return U * D * V.transpose();
 }
 
-// The unit quaternion of the rotation vector w (angle |w|); below 1e-3 rad a Taylor series,
-// exact to round-off there, saves the sine and cosine.
-Eigen::Quaternion<Real> quaternion_of(const Vec3& w, Real angle) {
+// The rotation matrix of the rotation vector w (angle |w|), from its unit quaternion
+// (cos(|w|/2), sin(|w|/2) w/|w|); below 1e-3 rad a Taylor series, exact to round-off there,
+// saves the sine and cosine.
+Mat3 rotation_of(const Vec3& w, Real angle) {
   Real c, s_over_angle;
   if (angle < 1e-3) {
     const Real a2 = angle * angle;
@@ -50,7 +52,14 @@ Eigen::Quaternion<Real> quaternion_of(const Vec3& w, Real angle) {
     s_over_angle = std::sin(0.5 * angle) / angle;
   }
   const Vec3 v = s_over_angle * w;
-  return Eigen::Quaternion<Real>(c, v.x(), v.y(), v.z());
+  const Real xx = v.x() * v.x(), yy = v.y() * v.y(), zz = v.z() * v.z();
+  const Real xy = v.x() * v.y(), xz = v.x() * v.z(), yz = v.y() * v.z();
+  const Real xc = v.x() * c, yc = v.y() * c, zc = v.z() * c;
+  Mat3 R;
+  R << 1 - 2 * (yy + zz), 2 * (xy - zc), 2 * (xz + yc),  //
+      2 * (xy + zc), 1 - 2 * (xx + zz), 2 * (yz - xc),   //
+      2 * (xz - yc), 2 * (yz + xc), 1 - 2 * (xx + yy);
+  return R;
 }
 }  // namespace
 
@@ -67,12 +76,14 @@ RotationResult extract_rotation(const Mat3& A, const Mat3& guess, int max_iterat
     out.rotation = guess;
     return out;
   }
-  Eigen::Quaternion<Real> q(guess);
-  q.normalize();
+  // The iterate is kept as R^T, padded, so that M = R^T A and the update R^T <- D^T R^T
+  // (R <- R D, D the step's rotation) are packed column sums. Each D is a rotation to
+  // round-off, so R stays one (its error grows like round-off times the square root of
+  // the steps a particle has taken); `guess` is a rotation (the last step's, or I).
+  Mat43 RT = padded(guess.transpose());
   bool converged = false;
   for (int it = 0; it < max_iterations; ++it) {
-    const Mat3 R = q.toRotationMatrix();
-    const Mat3 M = R.transpose() * A;
+    const Mat3 M = padded_product(RT, A).topRows<3>();
     const Vec3 g(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));
     const Mat3 S = 0.5 * (M + M.transpose());
     // A line of particles leaves the rotation about itself free: a tiny regularisation.
@@ -83,15 +94,14 @@ RotationResult extract_rotation(const Mat3& A, const Mat3& guess, int max_iterat
     out.iterations = it + 1;
     if (!std::isfinite(angle)) break;
     if (angle > 1) w *= 1 / angle, angle = 1;  // far from the maximum: a bounded step
-    q = q * quaternion_of(w, angle);
-    q.normalize();
+    RT = padded_product(padded(rotation_of(-w, angle)), RT.topRows<3>());  // D^T = D(-w)
     // Newton's error after a step of size d is of order d^2: below kTolerance.
     if (angle < kConvergedStep) {
       converged = true;
       break;
     }
   }
-  out.rotation = q.toRotationMatrix();
+  out.rotation = RT.topRows<3>().transpose();
   if (!converged || (out.rotation.transpose() * A).trace() < 0) {
     out.rotation = svd_rotation(A);
     out.used_svd = true;

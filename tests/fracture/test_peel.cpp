@@ -85,7 +85,11 @@ TEST(FibrePeel, ASlowTearFollowsTheFibres) {
 
 // Paper Figure 5 with its rate map (fibres at 45 degrees; beta rises steeply past 0.25 1/s of
 // running-mean strain rate): the slow peel follows the fibres, the fast one (ten times the
-// pull speed) tears as the same sheet without fibres does.
+// pull speed) tears as the same sheet without fibres does. Without fibres the fast crack
+// runs at +14 or -14 degrees from x, a side that round-off picks (changing E by a few parts
+// in 1e9 flips it; docs/tearing.md), and +14 is only 31 degrees from the fibres: so the
+// fast crack is asked to lie nearer its fibre-free twin than the fibres, not a fixed angle
+// away from them.
 TEST(FibrePeel, AFastPeelTearsAsIfThereWereNoFibres) {
   const Peel slow = figure5("fibre_peel_slow", true);
   const Peel fast = figure5("fibre_peel_fast", true), fast_plain = figure5("fibre_peel_fast", false);
@@ -95,7 +99,7 @@ TEST(FibrePeel, AFastPeelTearsAsIfThereWereNoFibres) {
   ASSERT_GT(fast.pairs, 40);
   EXPECT_LT(line_angle_between(slow.angle, 45), 15);
   EXPECT_LT(line_angle_between(fast.angle, fast_plain.angle), 15);
-  EXPECT_GT(line_angle_between(fast.angle, 45), 30);  // and it did not follow them
+  EXPECT_LT(line_angle_between(fast.angle, fast_plain.angle), line_angle_between(fast.angle, 45));  // not the fibres
 }
 
 }  // namespace
