@@ -6,21 +6,17 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <type_traits>
 
 #include "common/kernels.h"
+#include "common/simd.h"
+#include "elastic/corotated_update.h"
 #include "elastic/rotation.h"
 #include "fluids/system.h"
 
 namespace sph {
 
 namespace {
-Mat3 symmetric_part(const Mat3& m) { return 0.5 * (m + m.transpose()); }
-
-// Hooke's law sigma = lambda tr(eps) I + 2 mu eps.
-Mat3 hooke(const ElasticParams& e, const Mat3& eps) {
-  return e.lame_lambda() * eps.trace() * Mat3::Identity() + 2 * e.lame_mu() * eps;
-}
-
 // Eigenvalues of B below this fraction of the largest count as zero in the pseudo-inverse
 // (a single-layer sheet has an exact zero across the sheet; an edge particle's weak
 // direction would otherwise amplify noise into large forces).
@@ -180,22 +176,17 @@ void ElasticSolid::compute_correction(Index s) {
   reference_projector_[s] = B * inverse.transpose();
 }
 
-ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v,
-                                                const Mat3& warm_start) const {
-  const ElasticParams& e = params_of(s);
-  // One sweep over the pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
-  // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
-  // v_ji. The corotated gradient (Becker eq. 8) grad u = sum_j V_j (R^T x_ji - X_ji) g_ij^T,
-  // with the corrected gradient g_ij = L_i grad_i W_ij = -(W'/r) L_i X_ji, is then
-  // -R^T C_x L^T - B L^T, where B L^T (the identity, or the projector of a pseudo-inverse)
-  // was kept from the reference state.
+// One sweep over slot s's pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
+// (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
+// v_ji, from which corotated::corotated_state forms the gradients.
+void ElasticSolid::gather(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, PairSums& sums) const {
   const Vec4 xi = x[s], vi = v[s], Xi = reference4_[s];
   // The columns of A, C_x and C_v as separate registers: zeroing whole Mat43s compiled to
   // three rep stos, an eighth of this function's time.
   Vec4 a0 = Vec4::Zero(), a1 = Vec4::Zero(), a2 = Vec4::Zero();
   Vec4 cx0 = Vec4::Zero(), cx1 = Vec4::Zero(), cx2 = Vec4::Zero();
   Vec4 cv0 = Vec4::Zero(), cv1 = Vec4::Zero(), cv2 = Vec4::Zero();
-  SlotState st;
+  sums.overstretched = false;
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index t = pairs_.other_slot[k];
     const Vec4 X = reference4_[t] - Xi;
@@ -204,33 +195,132 @@ ElasticSolid::SlotState ElasticSolid::evaluate(Index s, const std::vector<Vec4>&
     const Vec4 xc = c * (x[t] - xi), vc = c * (v[t] - vi);
     if (break_length_ > 0) {
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
-      if ((x[t] - xi).squaredNorm() > limit * limit) st.overstretched = true;
+      if ((x[t] - xi).squaredNorm() > limit * limit) sums.overstretched = true;
     }
     a0 += X[0] * xm, a1 += X[1] * xm, a2 += X[2] * xm;
     cx0 += X[0] * xc, cx1 += X[1] * xc, cx2 += X[2] * xc;
     cv0 += X[0] * vc, cv1 += X[1] * vc, cv2 += X[2] * vc;
   }
-  Mat3 A, Cx, Cv;
-  A << a0.head<3>(), a1.head<3>(), a2.head<3>();
-  Cx << cx0.head<3>(), cx1.head<3>(), cx2.head<3>();
-  Cv << cv0.head<3>(), cv1.head<3>(), cv2.head<3>();
-  const RotationResult rot = extract_rotation(A, warm_start);
-  st.used_svd = rot.used_svd;
-  st.rotation = rot.rotation;
-  const Mat3& R = rot.rotation;
-  const Mat3& L = correction_[s];
-  const Mat43 RT = padded(R.transpose());
-  st.grad_u = -padded_product(padded_product(RT, Cx), L.transpose()).topRows<3>() - reference_projector_[s];
-  st.grad_v = -padded_product(padded_product(RT, Cv), L.transpose()).topRows<3>();
-  st.strain = symmetric_part(st.grad_u);
-  const Mat3 eps_rate = symmetric_part(st.grad_v);
-  const Mat3 sigma_elastic = hooke(e, st.strain);
-  const Mat3 sigma_damping = e.damping_time > 0 ? Mat3(e.damping_time * hooke(e, eps_rate)) : Mat3::Zero();
-  st.stress = sigma_elastic + sigma_damping;
-  st.energy = 0.5 * volume_[s] * (st.strain.cwiseProduct(sigma_elastic)).sum();
-  st.damping_power = volume_[s] * (eps_rate.cwiseProduct(sigma_damping)).sum();
-  st.strain_rate = eps_rate.norm();
-  return st;
+  sums.A[0] = a0, sums.A[1] = a1, sums.A[2] = a2;
+  sums.Cx[0] = cx0, sums.Cx[1] = cx1, sums.Cx[2] = cx2;
+  sums.Cv[0] = cv0, sums.Cv[1] = cv1, sums.Cv[2] = cv2;
+}
+
+namespace {
+// The lanes of a corotated::M3<T> from padded columns: columns[l][c] is lane l's column c.
+template <class T>
+corotated::M3<T> packed_columns(const Vec4* const* columns) {
+  corotated::M3<T> out;
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, lanes::Lanes>) {
+    for (int c = 0; c < 3; ++c) {
+      __m256d rows[4];
+      simd::transpose4(_mm256_loadu_pd(columns[0][c].data()), _mm256_loadu_pd(columns[1][c].data()),
+                       _mm256_loadu_pd(columns[2][c].data()), _mm256_loadu_pd(columns[3][c].data()), rows);
+      for (int r = 0; r < 3; ++r) out(r, c) = lanes::Lanes(rows[r]);
+    }
+    return out;
+  }
+#endif
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out(r, c) = columns[0][c][r];
+  return out;
+}
+// The lanes of a corotated::M3<T> from Mat3s (matrices[l], lane l's): the matrix itself, or
+// its transpose.
+template <class T>
+corotated::M3<T> packed_matrices(const Mat3* const* matrices, bool transpose) {
+  corotated::M3<T> out;
+  // A Mat3 stores entry (r, c) at 3 c + r: entry k of the storage is (k % 3, k / 3) of the
+  // matrix, (k / 3, k % 3) of its transpose.
+  auto at = [&](int k) -> T& { return transpose ? out(k / 3, k % 3) : out(k % 3, k / 3); };
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, lanes::Lanes>) {
+    for (int k = 0; k < 8; k += 4) {
+      __m256d entries[4];
+      simd::transpose4(_mm256_loadu_pd(matrices[0]->data() + k), _mm256_loadu_pd(matrices[1]->data() + k),
+                       _mm256_loadu_pd(matrices[2]->data() + k), _mm256_loadu_pd(matrices[3]->data() + k), entries);
+      for (int e = 0; e < 4; ++e) at(k + e) = lanes::Lanes(entries[e]);
+    }
+    at(8) = lanes::Lanes(_mm256_setr_pd(matrices[0]->data()[8], matrices[1]->data()[8], matrices[2]->data()[8],
+                                        matrices[3]->data()[8]));
+    return out;
+  }
+#endif
+  for (int k = 0; k < 9; ++k) at(k) = matrices[0]->data()[k];
+  return out;
+}
+template <class T>
+T packed_values(const Real* values) {  // values[l] in lane l (any alignment)
+  alignas(32) Real lane_values[4];
+  for (int l = 0; l < lanes::width(T()); ++l) lane_values[l] = values[l];
+  return lanes::from_lanes<T>(lane_values);
+}
+// The entries of m, lane by lane: out[l](r, c).
+template <class T>
+void unpacked_lanes(const corotated::M3<T>& m, Mat3* out) {
+  alignas(32) Real lane_values[4];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      lanes::store(m(r, c), lane_values);
+      for (int l = 0; l < lanes::width(T()); ++l) out[l](r, c) = lane_values[l];
+    }
+}
+}  // namespace
+
+// The state of the group's slots at positions x and velocities v (metres, m/s), each lane
+// one slot (the last slot repeated past `count`).
+template <class T>
+ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const std::vector<Vec4>& x,
+                                                   const std::vector<Vec4>& v) const {
+  constexpr int W = lanes::width(T());
+  GroupState<T> out;
+  PairSums sums[W];
+  Index slot[W];
+  const Vec4 *A_columns[W], *Cx_columns[W], *Cv_columns[W];
+  const Mat3 *rotation[W], *correction[W], *projector[W];
+  for (int l = 0; l < W; ++l) {
+    slot[l] = group.slot[std::min(l, group.count - 1)];
+    gather(slot[l], x, v, sums[l]);
+    out.overstretched[l] = sums[l].overstretched;
+    A_columns[l] = sums[l].A, Cx_columns[l] = sums[l].Cx, Cv_columns[l] = sums[l].Cv;
+    rotation[l] = &rotation_[slot[l]], correction[l] = &correction_[slot[l]];
+    projector[l] = &reference_projector_[slot[l]];
+  }
+  const corotated::M3<T> A = packed_columns<T>(A_columns);
+  const corotated::RotationSteps<T> rot =
+      corotated::newton_rotation(A, packed_matrices<T>(rotation, true), kRotationIterations);
+  out.RT = rot.RT;
+  if (lanes::any(rot.svd_needed)) {  // rare: lane by lane
+    Mat3 RT[W];
+    unpacked_lanes(rot.RT, RT);
+    const Mat3* fixed[W];
+    for (int l = 0; l < W; ++l) {
+      out.used_svd[l] = lanes::lane(rot.svd_needed, l);
+      if (out.used_svd[l]) {
+        Mat3 Al;
+        Al << sums[l].A[0].template head<3>(), sums[l].A[1].template head<3>(), sums[l].A[2].template head<3>();
+        RT[l] = svd_rotation(Al).transpose();
+      }
+      fixed[l] = &RT[l];
+    }
+    out.RT = packed_matrices<T>(fixed, false);
+  }
+  Real lambda[W], mu[W], damping_time[W], hourglass_k[W], volume[W];
+  for (int l = 0; l < W; ++l) {
+    const ElasticParams& e = params_of(slot[l]);
+    lambda[l] = e.lame_lambda(), mu[l] = e.lame_mu(), damping_time[l] = e.damping_time;
+    hourglass_k[l] = e.hourglass * e.youngs_modulus;  // read every step: the viewer may change E
+    volume[l] = volume_[slot[l]];
+  }
+  const corotated::Material<T> material{packed_values<T>(lambda), packed_values<T>(mu),
+                                        packed_values<T>(damping_time), packed_values<T>(hourglass_k),
+                                        packed_values<T>(volume)};
+  corotated::corotated_state(out.RT, packed_columns<T>(Cx_columns), packed_columns<T>(Cv_columns),
+                             packed_matrices<T>(correction, false), packed_matrices<T>(projector, false), material,
+                             out.state);
+  for (int l = 0; l < W; ++l) out.hourglass_k[l] = hourglass_k[l], out.damping_time[l] = damping_time[l];
+  return out;
 }
 
 Real ElasticSolid::present_elastic_energy(const System& system) const {
@@ -242,8 +332,15 @@ Real ElasticSolid::present_elastic_energy(const System& system) const {
     v[s] << p.velocity_eval[particle_[s]], 0;
   }
   std::vector<Real> energy(n);
-#pragma omp parallel for schedule(dynamic, 128)
-  for (Index s = 0; s < n; ++s) energy[s] = evaluate(s, x, v, rotation_[s]).energy;
+  const Index groups = (n + kLanes - 1) / kLanes;
+#pragma omp parallel for schedule(dynamic, 32)
+  for (Index g = 0; g < groups; ++g) {
+    const SlotGroup group = slot_group(g);
+    const GroupState<Wide> st = evaluate<Wide>(group, x, v);
+    alignas(32) Real lane_energy[4];
+    lanes::store(st.state.energy, lane_energy);
+    for (int l = 0; l < group.count; ++l) energy[group.slot[l]] = lane_energy[l];
+  }
   Real sum = 0;  // serial, in slot order
   for (Real e : energy) sum += e;
   return sum;
@@ -306,13 +403,18 @@ void ElasticSolid::update_state(System& system) {
   long fallbacks = 0;
   // Static: every step a thread evaluates the same slots, so the ~400 bytes of state each
   // slot writes stay in that core's cache instead of moving between cores (slots cost about
-  // the same, so nothing is lost to balance; docs/performance.md, "Static schedules").
+  // the same, so nothing is lost to balance; docs/performance.md, "Static schedules"). Four
+  // consecutive slots at a time (kLanes) share one pass of the state update.
+  const Index groups = (n + kLanes - 1) / kLanes;
 #pragma omp parallel for schedule(static) reduction(+ : fallbacks)
-  for (Index s = 0; s < n; ++s) {
-    const SlotState st = evaluate(s, current_, velocity_, rotation_[s]);
-    if (st.used_svd) ++fallbacks;
-    store(s, st);
-    if (break_length_ > 0) overstretched_[s] = st.overstretched;
+  for (Index g = 0; g < groups; ++g) {
+    const SlotGroup group = slot_group(g);
+    const GroupState<Wide> st = evaluate<Wide>(group, current_, velocity_);
+    store(group, st);
+    for (int l = 0; l < group.count; ++l) {
+      if (st.used_svd[l]) ++fallbacks;
+      if (break_length_ > 0) overstretched_[group.slot[l]] = st.overstretched[l];
+    }
   }
   svd_fallbacks_ += fallbacks;
   Real power = 0;  // serial, in slot order: the same bits at any thread count
@@ -343,22 +445,100 @@ void ElasticSolid::set_youngs_modulus(std::int32_t material, Real youngs_modulus
   params_[material]->youngs_modulus = youngs_modulus;
 }
 
-void ElasticSolid::refresh_slot(Index s) { store(s, evaluate(s, current_, velocity_, rotation_[s])); }
+// One slot alone (its bits are those it gets in a group of four: each lane computes alone).
+void ElasticSolid::refresh_slot(Index s) { store(SlotGroup{{s}, 1}, evaluate<Real>(SlotGroup{{s}, 1}, current_, velocity_)); }
 
-void ElasticSolid::store(Index s, const SlotState& st) {
-  const ElasticParams& e = params_of(s);
-  const Mat3& R = st.rotation;
-  rotation_[s] = R;
-  strain_[s] = st.strain;
-  stress_[s] = st.stress;
-  const Mat43 R4 = padded(R);
-  stress_term_[s] = padded_product(padded_product(R4, st.stress), correction_[s]);
-  const Real k = e.hourglass * e.youngs_modulus;  // read every step: the viewer may change E
-  hourglass_spring_[s] = {k, k * e.damping_time};
-  hourglass_predictor_[s] = k * padded_product(R4, Mat3::Identity() + st.grad_u + e.damping_time * st.grad_v);
-  damping_power_[s] = st.damping_power;
-  strain_rate_[s] = st.strain_rate;
-  if (!deformation_.empty()) deformation_[s] = R * (Mat3::Identity() + st.grad_u);
+ElasticSolid::SlotGroup ElasticSolid::slot_group(Index g) const {
+  SlotGroup group;
+  const Index first = g * kLanes, n = static_cast<Index>(particle_.size());
+  group.count = static_cast<int>(std::min<Index>(kLanes, n - first));
+  for (int l = 0; l < group.count; ++l) group.slot[l] = first + l;
+  return group;
+}
+
+namespace {
+// Lane l of m's entries, row by row, into out[l][0 .. 9): R^T row by row is R column by
+// column, as a Mat3 stores it, and a symmetric matrix reads the same either way.
+template <class T>
+void scatter_rows(const corotated::M3<T>& m, Real* const* out, int count) {
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, lanes::Lanes>) {
+    if (count == 4) {  // entries 0-3 and 4-7 by two transposes, then entry 8
+      for (int block = 0; block < 2; ++block) {
+        const int k = 4 * block;
+        __m256d c[4];
+        simd::transpose4(m.m[k / 3][k % 3].v, m.m[(k + 1) / 3][(k + 1) % 3].v, m.m[(k + 2) / 3][(k + 2) % 3].v,
+                         m.m[(k + 3) / 3][(k + 3) % 3].v, c);
+        for (int l = 0; l < 4; ++l) _mm256_storeu_pd(out[l] + k, c[l]);
+      }
+      alignas(32) Real last[4];
+      lanes::store(m.m[2][2], last);
+      for (int l = 0; l < 4; ++l) out[l][8] = last[l];
+      return;
+    }
+  }
+#endif
+  alignas(32) Real values[4];
+  for (int k = 0; k < 9; ++k) {
+    lanes::store(m.m[k / 3][k % 3], values);
+    for (int l = 0; l < count; ++l) out[l][k] = values[l];
+  }
+}
+// Lane l of m into the padded columns out[l][0 .. 12) (a Mat43: column c at 4 c, its
+// fourth entry 0).
+template <class T>
+void scatter_padded_columns(const corotated::M3<T>& m, Real* const* out, int count) {
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, lanes::Lanes>) {
+    if (count == 4) {
+      for (int c = 0; c < 3; ++c) {
+        __m256d rows[4];
+        simd::transpose4(m.m[0][c].v, m.m[1][c].v, m.m[2][c].v, _mm256_setzero_pd(), rows);
+        for (int l = 0; l < 4; ++l) _mm256_storeu_pd(out[l] + 4 * c, rows[l]);
+      }
+      return;
+    }
+  }
+#endif
+  alignas(32) Real values[4];
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 4; ++r) {
+      if (r < 3) lanes::store(m.m[r][c], values);
+      for (int l = 0; l < count; ++l) out[l][4 * c + r] = r < 3 ? values[l] : 0;
+    }
+}
+}  // namespace
+
+template <class T>
+void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
+  const int count = group.count;
+  Real *rotation[4], *strain[4], *stress[4], *Q[4], *P[4];
+  for (int l = 0; l < count; ++l) {
+    const Index s = group.slot[l];
+    rotation[l] = rotation_[s].data(), strain[l] = strain_[s].data(), stress[l] = stress_[s].data();
+    Q[l] = stress_term_[s].data(), P[l] = hourglass_predictor_[s].data();
+  }
+  scatter_rows(st.RT, rotation, count);  // R^T by rows: R
+  scatter_rows(st.state.strain, strain, count);
+  scatter_rows(st.state.stress, stress, count);
+  scatter_padded_columns(st.state.stress_term, Q, count);
+  scatter_padded_columns(st.state.predictor, P, count);
+  alignas(32) Real power[4], rate[4];
+  lanes::store(st.state.damping_power, power);
+  lanes::store(st.state.strain_rate, rate);
+  for (int l = 0; l < count; ++l) {
+    const Index s = group.slot[l];
+    hourglass_spring_[s] = {st.hourglass_k[l], st.hourglass_k[l] * st.damping_time[l]};
+    damping_power_[s] = power[l];
+    strain_rate_[s] = rate[l];
+  }
+  if (!deformation_.empty()) {
+    constexpr int W = lanes::width(T());
+    Mat3 grad_u[W];
+    unpacked_lanes(st.state.grad_u, grad_u);
+    for (int l = 0; l < count; ++l)
+      deformation_[group.slot[l]] = rotation_[group.slot[l]] * (Mat3::Identity() + grad_u[l]);
+  }
 }
 
 std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(

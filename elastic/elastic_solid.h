@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "elastic/corotated_update.h"
 #include "elastic/elastic_material.h"
 #include "elastic/padded_matrix.h"
 #include "elastic/reference_pairs.h"
@@ -112,14 +113,38 @@ class ElasticSolid : public Extension {
                                        const std::vector<Index>& drop);
 
  private:
-  struct SlotState {
-    Mat3 rotation, grad_u, grad_v, strain, stress;
-    Real energy = 0, damping_power = 0, strain_rate = 0;
-    bool used_svd = false;
+  // The sums one slot's pair sweep gathers (gather): A, C_x, C_v.
+  struct PairSums {
+    Vec4 A[3], Cx[3], Cv[3];  // padded columns
     bool overstretched = false;  // a pair longer than the break length
   };
-  // Rotation, gradients, strain and stress of slot s at positions x and velocities v.
-  SlotState evaluate(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, const Mat3& warm_start) const;
+  void gather(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, PairSums& sums) const;
+  // Slots updated together, one per lane of Wide.
+#if defined(__AVX2__)
+  using Wide = lanes::Lanes;
+#else
+  using Wide = Real;
+#endif
+  static constexpr int kLanes = lanes::width(Wide());
+  static constexpr int kRotationIterations = 20;
+  struct SlotGroup {
+    Index slot[4] = {};
+    int count = 0;  // slots in use, from lane 0
+  };
+  SlotGroup slot_group(Index g) const;  // slots g kLanes .. (g + 1) kLanes - 1, those that exist
+  template <class T>
+  struct GroupState {
+    corotated::M3<T> RT;  // R^T
+    corotated::State<T> state;
+    bool used_svd[4] = {}, overstretched[4] = {};
+    Real hourglass_k[4] = {}, damping_time[4] = {};
+  };
+  // Rotation, gradients, strain, stress and force inputs of the group's slots at positions
+  // x and velocities v, warm-started from rotation_.
+  template <class T>
+  GroupState<T> evaluate(const SlotGroup& group, const std::vector<Vec4>& x, const std::vector<Vec4>& v) const;
+  template <class T>
+  void store(const SlotGroup& group, const GroupState<T>& st);  // into the state arrays
   [[gnu::always_inline]] Vec4 pair_force(Index k) const;
   void compute_kernel_data();
   void compute_pair_kernel_data(std::size_t k);
@@ -130,7 +155,6 @@ class ElasticSolid : public Extension {
   void refresh_all_entries();
   // Stress and what the force sweep reads of slot s, from this step's positions.
   void refresh_slot(Index s);
-  void store(Index s, const SlotState& st);  // slot s's state arrays from an evaluation
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {

@@ -13,12 +13,14 @@ struct RotationResult {
 };
 
 // The rotation R maximising tr(R^T A) (the polar factor of A when det A > 0), by Newton
-// steps on the rotation warm-started from `guess` (falling back to the step of Muller,
-// Bender, Chentanez, Macklin 2016 where Newton's is not an ascent). Near 180 degrees from
-// the answer it can stall at a saddle; then, or when it does not converge in
-// `max_iterations`, an SVD gives R = U diag(1, 1, det(U V^T)) V^T. For a rank-deficient A
-// (a single-layer sheet, a line of particles) R is still a proper rotation; for A = 0 it
-// is `guess`.
+// steps on the rotation warm-started from `guess`, a rotation (corotated::newton_rotation,
+// which ElasticSolid runs on four particles at a time). Near 180 degrees from the answer it
+// can stall at a saddle; then, or when it does not converge in `max_iterations`, an SVD
+// gives R = U diag(1, 1, det(U V^T)) V^T. For a rank-deficient A (a single-layer sheet, a
+// line of particles) R is still a proper rotation; for A = 0 it is `guess`.
 RotationResult extract_rotation(const Mat3& A, const Mat3& guess, int max_iterations = 20);
+
+// R = U diag(1, 1, det(U V^T)) V^T from the SVD A = U S V^T: the fallback of the above.
+Mat3 svd_rotation(const Mat3& A);
 
 }  // namespace sph

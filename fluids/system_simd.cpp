@@ -7,20 +7,13 @@
 #include "fluids/system.h"
 
 #include "common/neighbour_filter.h"
+#include "common/simd.h"
 
 namespace sph {
 
 #if defined(__AVX2__)
 namespace {
-// Four rows of four doubles in, their columns out (c[k] = lane k of every row).
-inline void transpose4(const __m256d r0, const __m256d r1, const __m256d r2, const __m256d r3, __m256d* c) {
-  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
-}
+using simd::transpose4;
 // (l0 + l1) + (l2 + l3): a fixed order.
 inline Real lane_sum(const __m256d v) {
   alignas(32) double l[4];
