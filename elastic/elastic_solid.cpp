@@ -58,16 +58,12 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   const Real largest_support = support_.empty() ? 0 : *std::max_element(support_.begin(), support_.end());
   pairs_ = build_reference_pairs(reference_, group, ids, largest_support, std::max(cap, 0), support_);
   const std::size_t n = particle_.size();
-  reference4_.resize(n);
-  for (std::size_t s = 0; s < n; ++s) reference4_[s] << reference_[s], 0;
-  current_.assign(n, Vec4::Zero());
-  velocity_.assign(n, Vec4::Zero());
+  kinematics_.assign(n, SlotKinematics{Vec4::Zero(), Vec4::Zero(), Vec4::Zero()});
+  for (std::size_t s = 0; s < n; ++s) kinematics_[s].X << reference_[s], 0;
   rotation_.assign(n, Mat3::Identity());
   strain_.assign(n, Mat3::Zero());
   stress_.assign(n, Mat3::Zero());
-  stress_term_.assign(n, Mat43::Zero());
-  hourglass_predictor_.assign(n, Mat43::Zero());
-  hourglass_spring_.assign(n, HourglassSpring{});
+  force_terms_.assign(n, SlotForceTerms{Mat43::Zero(), Mat43::Zero(), 0, 0});
   damping_power_.assign(n, 0);
   strain_rate_.assign(n, 0);
   for (const auto& e : params_)
@@ -179,8 +175,8 @@ void ElasticSolid::compute_correction(Index s) {
 // One sweep over slot s's pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
 // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
 // v_ji, from which corotated::corotated_state forms the gradients.
-void ElasticSolid::gather(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, PairSums& sums) const {
-  const Vec4 xi = x[s], vi = v[s], Xi = reference4_[s];
+void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
+  const Vec4 xi = kin[s].x, vi = kin[s].v, Xi = kin[s].X;
   // The columns of A, C_x and C_v as separate registers: zeroing whole Mat43s compiled to
   // three rep stos, an eighth of this function's time.
   Vec4 a0 = Vec4::Zero(), a1 = Vec4::Zero(), a2 = Vec4::Zero();
@@ -189,13 +185,14 @@ void ElasticSolid::gather(Index s, const std::vector<Vec4>& x, const std::vector
   sums.overstretched = false;
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index t = pairs_.other_slot[k];
-    const Vec4 X = reference4_[t] - Xi;
-    const Vec4 xm = entry_weight_[k] * (x[t] - xi);
+    const SlotKinematics& other = kin[t];
+    const Vec4 X = other.X - Xi;
+    const Vec4 xm = entry_weight_[k] * (other.x - xi);
     const Real c = entry_gradient_[k];
-    const Vec4 xc = c * (x[t] - xi), vc = c * (v[t] - vi);
+    const Vec4 xc = c * (other.x - xi), vc = c * (other.v - vi);
     if (break_length_ > 0) {
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
-      if ((x[t] - xi).squaredNorm() > limit * limit) sums.overstretched = true;
+      if ((other.x - xi).squaredNorm() > limit * limit) sums.overstretched = true;
     }
     a0 += X[0] * xm, a1 += X[1] * xm, a2 += X[2] * xm;
     cx0 += X[0] * xc, cx1 += X[1] * xc, cx2 += X[2] * xc;
@@ -268,11 +265,10 @@ void unpacked_lanes(const corotated::M3<T>& m, Mat3* out) {
 }
 }  // namespace
 
-// The state of the group's slots at positions x and velocities v (metres, m/s), each lane
-// one slot (the last slot repeated past `count`).
+// The state of the group's slots at the positions and velocities of `kin` (metres, m/s),
+// each lane one slot (the last slot repeated past `count`).
 template <class T>
-ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const std::vector<Vec4>& x,
-                                                   const std::vector<Vec4>& v) const {
+ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const std::vector<SlotKinematics>& kin) const {
   constexpr int W = lanes::width(T());
   GroupState<T> out;
   PairSums sums[W];
@@ -281,7 +277,7 @@ ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const
   const Mat3 *rotation[W], *correction[W], *projector[W];
   for (int l = 0; l < W; ++l) {
     slot[l] = group.slot[std::min(l, group.count - 1)];
-    gather(slot[l], x, v, sums[l]);
+    gather(slot[l], kin, sums[l]);
     out.overstretched[l] = sums[l].overstretched;
     A_columns[l] = sums[l].A, Cx_columns[l] = sums[l].Cx, Cv_columns[l] = sums[l].Cv;
     rotation[l] = &rotation_[slot[l]], correction[l] = &correction_[slot[l]];
@@ -326,17 +322,17 @@ ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const
 Real ElasticSolid::present_elastic_energy(const System& system) const {
   const ParticleSet& p = system.particles();
   const Index n = static_cast<Index>(particle_.size());
-  std::vector<Vec4> x(n), v(n);
+  std::vector<SlotKinematics> kin(kinematics_);
   for (Index s = 0; s < n; ++s) {
-    x[s] << p.position[particle_[s]] * system.sim_scale(), 0;
-    v[s] << p.velocity_eval[particle_[s]], 0;
+    kin[s].x << p.position[particle_[s]] * system.sim_scale(), 0;
+    kin[s].v << p.velocity_eval[particle_[s]], 0;
   }
   std::vector<Real> energy(n);
   const Index groups = (n + kLanes - 1) / kLanes;
 #pragma omp parallel for schedule(dynamic, 32)
   for (Index g = 0; g < groups; ++g) {
     const SlotGroup group = slot_group(g);
-    const GroupState<Wide> st = evaluate<Wide>(group, x, v);
+    const GroupState<Wide> st = evaluate<Wide>(group, kin);
     alignas(32) Real lane_energy[4];
     lanes::store(st.state.energy, lane_energy);
     for (int l = 0; l < group.count; ++l) energy[group.slot[l]] = lane_energy[l];
@@ -372,18 +368,14 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.slots", reference_pair_count_);
   out.add("elastic.slots", overstretched_);
   out.add("elastic.positions", reference_);
-  out.add("elastic.positions", reference4_);
-  out.add("elastic.positions", current_);
-  out.add("elastic.positions", velocity_);
+  out.add("elastic.positions", kinematics_);
   out.add("elastic.reference_matrices", correction_);
   out.add("elastic.reference_matrices", reference_projector_);
   out.add("elastic.state_matrices", rotation_);
   out.add("elastic.state_matrices", strain_);
   out.add("elastic.state_matrices", stress_);
   out.add("elastic.state_matrices", deformation_);
-  out.add("elastic.force_inputs", stress_term_);
-  out.add("elastic.force_inputs", hourglass_predictor_);
-  out.add("elastic.force_inputs", hourglass_spring_);
+  out.add("elastic.force_inputs", force_terms_);
   out.add("elastic.slots", damping_power_);
   out.add("elastic.slots", strain_rate_);
 }
@@ -397,8 +389,8 @@ void ElasticSolid::update_state(System& system) {
 #pragma omp parallel for schedule(static)
   for (Index s = 0; s < n; ++s) {
     const Index i = particle_[s];
-    current_[s] << p.position[i] * scale, 0;
-    velocity_[s] << p.velocity_eval[i], 0;
+    kinematics_[s].x << p.position[i] * scale, 0;
+    kinematics_[s].v << p.velocity_eval[i], 0;
   }
   long fallbacks = 0;
   // Static: every step a thread evaluates the same slots, so the ~400 bytes of state each
@@ -409,7 +401,7 @@ void ElasticSolid::update_state(System& system) {
 #pragma omp parallel for schedule(static) reduction(+ : fallbacks)
   for (Index g = 0; g < groups; ++g) {
     const SlotGroup group = slot_group(g);
-    const GroupState<Wide> st = evaluate<Wide>(group, current_, velocity_);
+    const GroupState<Wide> st = evaluate<Wide>(group, kinematics_);
     store(group, st);
     for (int l = 0; l < group.count; ++l) {
       if (st.used_svd[l]) ++fallbacks;
@@ -431,7 +423,7 @@ std::vector<Index> ElasticSolid::overstretched_pairs() const {
       const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
       if (pairs_.pairs[pk].a != static_cast<Index>(s)) continue;  // once, from its first end (both ends flag it)
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
-      if ((current_[t] - current_[s]).squaredNorm() > limit * limit) out.push_back(pk);
+      if ((kinematics_[t].x - kinematics_[s].x).squaredNorm() > limit * limit) out.push_back(pk);
     }
   }
   std::sort(out.begin(), out.end());
@@ -446,7 +438,7 @@ void ElasticSolid::set_youngs_modulus(std::int32_t material, Real youngs_modulus
 }
 
 // One slot alone (its bits are those it gets in a group of four: each lane computes alone).
-void ElasticSolid::refresh_slot(Index s) { store(SlotGroup{{s}, 1}, evaluate<Real>(SlotGroup{{s}, 1}, current_, velocity_)); }
+void ElasticSolid::refresh_slot(Index s) { store(SlotGroup{{s}, 1}, evaluate<Real>(SlotGroup{{s}, 1}, kinematics_)); }
 
 ElasticSolid::SlotGroup ElasticSolid::slot_group(Index g) const {
   SlotGroup group;
@@ -516,7 +508,7 @@ void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
   for (int l = 0; l < count; ++l) {
     const Index s = group.slot[l];
     rotation[l] = rotation_[s].data(), strain[l] = strain_[s].data(), stress[l] = stress_[s].data();
-    Q[l] = stress_term_[s].data(), P[l] = hourglass_predictor_[s].data();
+    Q[l] = force_terms_[s].Q.data(), P[l] = force_terms_[s].P.data();
   }
   scatter_rows(st.RT, rotation, count);  // R^T by rows: R
   scatter_rows(st.state.strain, strain, count);
@@ -528,7 +520,8 @@ void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
   lanes::store(st.state.strain_rate, rate);
   for (int l = 0; l < count; ++l) {
     const Index s = group.slot[l];
-    hourglass_spring_[s] = {st.hourglass_k[l], st.hourglass_k[l] * st.damping_time[l]};
+    force_terms_[s].stiffness = st.hourglass_k[l];
+    force_terms_[s].damping = st.hourglass_k[l] * st.damping_time[l];
     damping_power_[s] = power[l];
     strain_rate_[s] = rate[l];
   }
@@ -625,11 +618,13 @@ void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
 inline Vec4 ElasticSolid::pair_force(Index k) const {
   if (visibility_[k] >= 1) return Vec4::Zero();  // torn: in neither end's list
   const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
-  const Vec4 X = reference4_[b] - reference4_[a];
+  const SlotKinematics &ka = kinematics_[a], &kb = kinematics_[b];
+  const SlotForceTerms &fa = force_terms_[a], &fb = force_terms_[b];
+  const Vec4 X = kb.X - ka.X;
   // f_a = -V_a sum_b V_b (W'/r) (Q_a + Q_b) X_ba, Q = R sigma L: minus the gradient of
   // sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered
   // over the symmetric pairs; the pair's two terms are exact negatives of each other.
-  const Mat43 Q = stress_term_[a] + stress_term_[b];
+  const Mat43 Q = fa.Q + fb.Q;
   Vec4 force = -pair_dw_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
   if (!any_hourglass_) return force;
   // Ganzenmuller 2015 eq. 19: the error of predicting x_ba from each end's deformation
@@ -639,14 +634,13 @@ inline Vec4 ElasticSolid::pair_force(Index k) const {
   // k = hourglass E, the spring is the sum over both ends of k (P X_ba - x_ba - t_d v_ba) . d
   // along d = x_ba / |x_ba|: one dot with x_ba over |x_ba|^2 once the ends' errors are
   // summed, their k already in the stored k P.
-  const Vec4 x = current_[b] - current_[a];
+  const Vec4 x = kb.x - ka.x;
   const Real length2 = x.squaredNorm();
   if (!(length2 > 0)) return force;
-  const Vec4 v = velocity_[b] - velocity_[a];
-  const HourglassSpring &ka = hourglass_spring_[a], &kb = hourglass_spring_[b];
-  const Mat43 P = hourglass_predictor_[a] + hourglass_predictor_[b];
-  const Vec4 error = P.col(0) * X[0] + P.col(1) * X[1] + P.col(2) * X[2] - (ka.stiffness + kb.stiffness) * x -
-                     (ka.damping + kb.damping) * v;
+  const Vec4 v = kb.v - ka.v;
+  const Mat43 P = fa.P + fb.P;
+  const Vec4 error = P.col(0) * X[0] + P.col(1) * X[1] + P.col(2) * X[2] - (fa.stiffness + fb.stiffness) * x -
+                     (fa.damping + fb.damping) * v;
   return force - (0.5 * pair_hourglass_[k] * error.dot(x) / length2) * x;
 }
 
@@ -691,9 +685,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   };
   permute(material_);
   permute(reference_);
-  permute(reference4_);
-  permute(current_);
-  permute(velocity_);
+  permute(kinematics_);
   permute(volume_);
   permute(mass_);
   permute(support_);
@@ -702,9 +694,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(rotation_);
   permute(strain_);
   permute(stress_);
-  permute(stress_term_);
-  permute(hourglass_predictor_);
-  permute(hourglass_spring_);
+  permute(force_terms_);
   permute(damping_power_);
   permute(strain_rate_);
   permute(reference_pair_count_);

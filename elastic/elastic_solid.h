@@ -20,6 +20,29 @@
 
 namespace sph {
 
+// What the pair sweeps read of a slot and of each of its partners, kept together so that a
+// partner's values come in two cache lines (the force loop's pair loop: 4.8 -> 3.8 ms at 1
+// thread, measured with separate arrays against one record; docs/performance.md).
+struct SlotKinematics {
+  Vec4 X, x, v;  // reference position, and this step's position (metres) and velocity, padded
+};
+struct SlotForceTerms {
+  Mat43 Q;  // R sigma L
+  // k P, P = R (I + grad u + t_d grad v): the deformation gradient F = R (I + grad u) and,
+  // times the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
+  // with it. k = hourglass E, the slot's spring (Pa).
+  Mat43 P;
+  Real stiffness, damping;  // k and k t_d, from the parameters at each update
+};
+template <class Archive>
+void state_fields(Archive& a, SlotKinematics& k) {
+  a(k.X), a(k.x), a(k.v);
+}
+template <class Archive>
+void state_fields(Archive& a, SlotForceTerms& f) {
+  a(f.Q), a(f.P), a(f.stiffness), a(f.damping);
+}
+
 class ElasticSolid : public Extension {
  public:
   // params[m]: the parameters of material m when it is elastic. body_of: per particle, the
@@ -77,7 +100,7 @@ class ElasticSolid : public Extension {
   Real pair_kernel(Index pair) const { return pair_w_[pair]; }  // W(|X_ji| + A h)
   Real support(Index slot) const { return support_[slot]; }
   Real mass(Index slot) const { return mass_[slot]; }
-  Vec3 current_position(Index slot) const { return current_[slot].head<3>(); }  // metres, this step
+  Vec3 current_position(Index slot) const { return kinematics_[slot].x.head<3>(); }  // metres, this step
   int pair_count(Index slot) const { return static_cast<int>(pairs_.end[slot] - pairs_.offset[slot]); }
   int reference_pair_count(Index slot) const { return reference_pair_count_[slot]; }
   long broken_pairs() const { return broken_pairs_; }  // pairs dropped so far
@@ -118,7 +141,7 @@ class ElasticSolid : public Extension {
     Vec4 A[3], Cx[3], Cv[3];  // padded columns
     bool overstretched = false;  // a pair longer than the break length
   };
-  void gather(Index s, const std::vector<Vec4>& x, const std::vector<Vec4>& v, PairSums& sums) const;
+  void gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
   // Slots updated together, one per lane of Wide.
 #if defined(__AVX2__)
   using Wide = lanes::Lanes;
@@ -139,10 +162,10 @@ class ElasticSolid : public Extension {
     bool used_svd[4] = {}, overstretched[4] = {};
     Real hourglass_k[4] = {}, damping_time[4] = {};
   };
-  // Rotation, gradients, strain, stress and force inputs of the group's slots at positions
-  // x and velocities v, warm-started from rotation_.
+  // Rotation, gradients, strain, stress and force inputs of the group's slots at the
+  // positions and velocities of `kin`, warm-started from rotation_.
   template <class T>
-  GroupState<T> evaluate(const SlotGroup& group, const std::vector<Vec4>& x, const std::vector<Vec4>& v) const;
+  GroupState<T> evaluate(const SlotGroup& group, const std::vector<SlotKinematics>& kin) const;
   template <class T>
   void store(const SlotGroup& group, const GroupState<T>& st);  // into the state arrays
   [[gnu::always_inline]] Vec4 pair_force(Index k) const;
@@ -159,9 +182,9 @@ class ElasticSolid : public Extension {
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
     a(s.pairs_), a(s.pair_w_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
-    a(s.particle_), a(s.slot_of_), a(s.material_), a(s.reference_), a(s.reference4_), a(s.current_), a(s.velocity_);
+    a(s.particle_), a(s.slot_of_), a(s.material_), a(s.reference_), a(s.kinematics_);
     a(s.volume_), a(s.mass_), a(s.support_), a(s.correction_), a(s.reference_projector_), a(s.rotation_);
-    a(s.strain_), a(s.stress_), a(s.stress_term_), a(s.hourglass_predictor_), a(s.damping_power_), a(s.strain_rate_);
+    a(s.strain_), a(s.stress_), a(s.force_terms_), a(s.damping_power_), a(s.strain_rate_);
     a(s.reference_pair_count_), a(s.broken_pairs_), a(s.dead_pairs_), a(s.break_length_), a(s.overstretched_);
     a(s.deformation_), a(s.dissipated_), a(s.svd_fallbacks_), a(s.any_hourglass_);
   }
@@ -184,9 +207,7 @@ class ElasticSolid : public Extension {
   std::vector<Index> slot_of_;        // particle index -> slot or -1
   std::vector<std::int32_t> material_;  // material index of each slot
   std::vector<Vec3> reference_;       // X, metres
-  std::vector<Vec4> reference4_;      // X, padded
-  std::vector<Vec4> current_;         // x (metres) and v of this step, padded
-  std::vector<Vec4> velocity_;
+  std::vector<SlotKinematics> kinematics_;  // X, and x (metres) and v of this step
   std::vector<Real> volume_;          // V = m / rho_0
   std::vector<Real> mass_;
   std::vector<Real> support_;         // kernel support radius, metres
@@ -194,15 +215,7 @@ class ElasticSolid : public Extension {
   std::vector<Mat3> reference_projector_;  // B L^T, B = sum_j V_j grad_i W_ij X_ji^T (the identity when L = B^-1)
   std::vector<Mat3> rotation_;        // R (also the warm start of the next step)
   std::vector<Mat3> strain_, stress_;
-  std::vector<Mat43> stress_term_;    // Q = R sigma L, what a neighbour's force reads
-  // k P, P = R (I + grad u + t_d grad v): the deformation gradient F = R (I + grad u) and,
-  // times the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
-  // with it. k = hourglass E, the slot's spring (Pa), as in hourglass_spring_.
-  std::vector<Mat43> hourglass_predictor_;
-  struct HourglassSpring {
-    Real stiffness = 0, damping = 0;  // k and k t_d
-  };
-  std::vector<HourglassSpring> hourglass_spring_;  // derived from the parameters in update_state
+  std::vector<SlotForceTerms> force_terms_;  // what a pair's force reads of each end
   std::vector<Real> damping_power_;   // V sigma_damping : d eps/dt
   std::vector<Real> strain_rate_;
   std::vector<std::uint16_t> reference_pair_count_;  // pairs each slot had at the start
