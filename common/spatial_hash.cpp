@@ -44,7 +44,8 @@ void SpatialHash::configure(const Vec3& lo, const Vec3& hi, Real cell_size) {
   }
   lo_ = lo;
   cell_size_ = cell_size;
-  inv_cell_size_ = 1.0 / (cell_size * (1 + kCellSlack));
+  cell_width_ = cell_size * (1 + kCellSlack);
+  inv_cell_size_ = 1.0 / cell_width_;
   dims_ = dims;
   cell_start_.assign(static_cast<std::size_t>(cells) + 1, 0);
   sorted_.clear();
@@ -168,9 +169,14 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   std::vector<Real>& gx = out.gathered_[0];
   std::vector<Real>& gy = out.gathered_[1];
   std::vector<Real>& gz = out.gathered_[2];
-  gx.resize(n);
-  gy.resize(n);
-  gz.resize(n);
+  // kPad entries past the end, so that a row's last, partial group of four loads in bounds
+  // (its lanes past the row are masked off).
+  constexpr Index kPad = 4;
+  gx.resize(n + kPad, 0);
+  gy.resize(n + kPad, 0);
+  gz.resize(n + kPad, 0);
+  std::vector<Index>& gorder = out.gathered_order_;
+  gorder.resize(n + kPad, -1);
   out.offset.resize(static_cast<std::size_t>(n) + 1);
   out.offset[0] = 0;
   out.row_end.clear();  // compressed rows
@@ -195,6 +201,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
       gx[k] = p.x();
       gy[k] = p.y();
       gz[k] = p.z();
+      gorder[k] = order[k];
     }
 
     // Rows of the particles of one chunk [begin, end) (in index order) go to the chunk's own
@@ -217,7 +224,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
       std::array<std::array<int, 2>, 9> rows;
       for (Index i = begin; i < end; ++i) {
         const Real xi = positions[i].x(), yi = positions[i].y(), zi = positions[i].z();
-        const int row_count = hash.candidate_rows(positions[i], rows);
+        const int row_count = hash.candidate_rows_within(positions[i], radius, rows);
         std::size_t candidates = 0;
         for (int r = 0; r < row_count; ++r) candidates += rows[r][1] - rows[r][0];
         if (stage && used + candidates + 4 > room) {  // + 4: left_pack's slack. Outgrown: to the block
@@ -240,18 +247,25 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
           int s = rows[r][0];
           const int last = rows[r][1];
 #if defined(__AVX2__)
+          // The vector path runs to the row's end: its last group of four masks off the lanes
+          // past it (they read the next row's slots or the padding). Local pointers: the
+          // stores (may-alias vector types) would otherwise reload the vectors' data pointers
+          // every group.
+          const Real *px = gx.data(), *py = gy.data(), *pz = gz.data();
+          const Index* pj = gorder.data();
           const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
           const __m256d vr2 = _mm256_set1_pd(radius2);
           const __m128i vi = _mm_set1_epi32(i);
-          for (; s + 4 <= last; s += 4) {
-            const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(&gx[s]));
-            const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(&gy[s]));
-            const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(&gz[s]));
+          for (; s < last; s += 4) {
+            const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(px + s));
+            const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(py + s));
+            const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(pz + s));
             const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
                                              _mm256_mul_pd(dz, dz));
-            const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&order[s]));
+            const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pj + s));
             const int self = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(j4, vi)));
-            const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ)) & ~self;
+            const int inside = last - s >= 4 ? 0xF : (1 << (last - s)) - 1;
+            const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ)) & ~self & inside;
             count = distances ? neighbour_filter::left_pack(j4, d2, mask, index, d2s, count)
                               : neighbour_filter::left_pack_indices(j4, mask, index, count);
           }
@@ -302,6 +316,7 @@ void NeighbourList::add_memory_usage(const std::string& prefix, MemoryUsage& out
   out.add(prefix + ".build_blocks", blocks);
   std::size_t scratch = MemoryUsage::held(packed_);
   for (const auto& g : gathered_) scratch += MemoryUsage::held(g);
+  scratch += MemoryUsage::held(gathered_order_);
   out.add(prefix + ".build_scratch", scratch);
 }
 

@@ -76,6 +76,45 @@ class SpatialHash {
     return count;
   }
 
+  // As candidate_rows, less the cells that hold no particle closer to p than `radius`: a row
+  // whose cells' y-z slab is that far is left out, and so are its end cells where they are
+  // that far. A cell's box is its grid interval, unbounded on the grid's outer faces (the
+  // clamped particles), widened by kPruneMargin cell widths for rounding in the cell
+  // coordinates. What is left out could not have passed a distance test against `radius`,
+  // and the rows kept are the same slots in the same order: lists built from them are those
+  // of candidate_rows. About a quarter of the candidates of 27 cells are left out at
+  // radius == cell_size (the corners and edges of the 3x3x3 block beyond the sphere).
+  int candidate_rows_within(const Vec3& p, Real radius, std::array<std::array<int, 2>, 9>& rows) const {
+    const auto c = cell_coords(p);
+    const Real radius2 = radius * radius;
+    // gap[a][d]: the distance along axis a from p to cell c[a] + d - 1 (d = 0, 1, 2).
+    std::array<std::array<Real, 3>, 3> gap;
+    for (int a = 0; a < 3; ++a)
+      for (int d = 0; d < 3; ++d) {
+        const int k = c[a] + d - 1;
+        const Real below = k > 0 ? lo_[a] + k * cell_width_ - cell_width_ * kPruneMargin - p[a] : 0;
+        const Real above = k < dims_[a] - 1 ? p[a] - (lo_[a] + (k + 1) * cell_width_ + cell_width_ * kPruneMargin) : 0;
+        const Real g = std::max<Real>({0, below, above});
+        gap[a][d] = g * g;
+      }
+    const int z0 = std::max(c[2] - 1, 0), z1 = std::min(c[2] + 1, dims_[2] - 1);
+    const int y0 = std::max(c[1] - 1, 0), y1 = std::min(c[1] + 1, dims_[1] - 1);
+    const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, dims_[0] - 1);
+    int count = 0;
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y) {
+        const Real yz = gap[1][y - c[1] + 1] + gap[2][z - c[2] + 1];
+        if (!(yz < radius2)) continue;
+        // Gaps along x grow away from p's cell, so the cells kept form one run.
+        int first = x0, last = x1;
+        while (first < last && !(yz + gap[0][first - c[0] + 1] < radius2)) ++first;
+        while (last > first && !(yz + gap[0][last - c[0] + 1] < radius2)) --last;
+        if (!(yz + gap[0][first - c[0] + 1] < radius2)) continue;
+        rows[count++] = {cell_start_[cell_index({first, y, z})], cell_start_[cell_index({last, y, z}) + 1]};
+      }
+    return count;
+  }
+
   // Appends to `out` every particle in the cells that the box [lo, hi] overlaps (a superset
   // of the particles inside the box), in the deterministic order above.
   void query_aabb(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const;
@@ -93,6 +132,8 @@ class SpatialHash {
   Vec3 lo_ = Vec3::Zero();
   Real cell_size_ = 1;
   Real inv_cell_size_ = 1;
+  Real cell_width_ = 1;  // the cells' true width: cell_size * (1 + the slack)
+  static constexpr Real kPruneMargin = 1e-6;  // rounding margin of candidate_rows_within, in cell widths
   std::array<int, 3> dims_{1, 1, 1};
   std::vector<int> cell_start_;      // size cells + 1: particles of cell c are sorted_[start[c], start[c+1])
   std::vector<Index> sorted_;        // particle indices ordered by cell
@@ -139,6 +180,7 @@ struct NeighbourList {
     // (`used` stays from build to build: the next staged build sizes the chunk's part by it)
   };
   std::array<std::vector<Real>, 3> gathered_;
+  std::vector<Index> gathered_order_;  // the hash's order, padded like gathered_
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
 };

@@ -425,6 +425,7 @@ int run_loop(System& system, const fs::path& dir, RunnerState r, const std::opti
       {"emitted", system.particles_emitted()},
       {"drained", system.particles_drained()},
       {"fluid_passes", system.has_fluid_passes()},
+      {"neighbour_rebuilds", system.skin_lists().rebuilds()},  // Verlet candidate rebuilds (the hash phase's cost)
       {"phase_ms_per_step",
        {{"hash", t.hash * per_step},
         {"density", t.density * per_step},

@@ -189,6 +189,52 @@ TEST(SpatialHash, ParticlesOutsideTheDomain) {
   expect_matches_brute_force(lo, hi, 0.1, 0.1, x);
 }
 
+// The pruned rows of candidate_rows_within: each is a sub-range of the matching row of
+// candidate_rows, and together they hold every particle within the radius, for points inside
+// and outside the grid. For points spread uniformly inside it, at radius == cell size, they
+// leave out the corners and edges of the 3x3x3 block beyond the sphere:
+// 1 - (7 + 12 pi/4 + 8 pi/6) / 27 = 23.7% of the candidates.
+double pruned_fraction(const std::vector<Vec3>& x, const Vec3& lo, const Vec3& hi, Real cell) {
+  SpatialHash hash;
+  hash.configure(lo, hi, cell);
+  hash.build(x);
+  const auto& order = hash.sorted_indices();
+  std::array<std::array<int, 2>, 9> all, pruned;
+  std::size_t all_count = 0, pruned_count = 0;
+  for (Index i = 0; i < static_cast<Index>(x.size()); i += 7) {
+    const int n_all = hash.candidate_rows(x[i], all);
+    const int n_pruned = hash.candidate_rows_within(x[i], cell, pruned);
+    EXPECT_LE(n_pruned, n_all);
+    std::vector<Index> kept;
+    for (int r = 0, a = 0; r < n_pruned; ++r) {
+      while (a < n_all && all[a][1] <= pruned[r][0]) ++a;  // the row of candidate_rows that holds it
+      EXPECT_LT(a, n_all);
+      if (a == n_all) break;
+      EXPECT_LE(all[a][0], pruned[r][0]);
+      EXPECT_LE(pruned[r][1], all[a][1]);
+      for (int s = pruned[r][0]; s < pruned[r][1]; ++s) kept.push_back(order[s]);
+      pruned_count += pruned[r][1] - pruned[r][0];
+    }
+    for (int r = 0; r < n_all; ++r) {
+      all_count += all[r][1] - all[r][0];
+      for (int s = all[r][0]; s < all[r][1]; ++s)
+        if ((x[i] - x[order[s]]).squaredNorm() < cell * cell)
+          EXPECT_NE(std::find(kept.begin(), kept.end(), order[s]), kept.end()) << i << " misses " << order[s];
+    }
+  }
+  return 1.0 - static_cast<double>(pruned_count) / all_count;
+}
+
+TEST(SpatialHash, PrunedRowsKeepEveryNeighbourAndLeaveOutAQuarter) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  pruned_fraction(random_points(8000, Vec3::Constant(-0.15), Vec3::Constant(1.15), 21), lo, hi, 0.1);
+  const double inside = pruned_fraction(random_points(20000, lo, hi, 22), lo, hi, 0.1);
+  const double expected = 1.0 - (7 + 12 * M_PI / 4 + 8 * M_PI / 6) / 27;
+  // Border cells are unbounded outwards and lose less; the 10-cell grid measures 22.2%.
+  EXPECT_LT(inside, expected + 0.01);
+  EXPECT_GT(inside, 0.85 * expected);
+}
+
 TEST(SpatialHash, GridWithOneCell) {
   const Vec3 lo(0, 0, 0), hi(0.5, 0.5, 0.5);
   const auto x = random_points(600, Vec3::Constant(-0.2), Vec3::Constant(0.7), 6);
