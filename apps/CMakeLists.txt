@@ -10,14 +10,18 @@ target_include_directories(sph_runner PUBLIC
 target_link_libraries(sph_runner PUBLIC sph_fluids sph_elastic sph_fracture PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 set_target_properties(sph_runner PROPERTIES PUBLIC_HEADER "${SPH_RUNNER_HEADERS}")
 
-# Version information recorded by `sph --version` and summary.json.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  OUTPUT_VARIABLE SPH_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT SPH_GIT_COMMIT)
-  set(SPH_GIT_COMMIT "unknown")
-endif()
+# Version information recorded by `sph --version` and summary.json. The commit is stamped
+# at build time, not configure time: a build after `git commit` must not report the old one.
+set(SPH_GIT_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/runner/git_commit.h)
+add_custom_target(sph_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${SPH_GIT_COMMIT_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit_stamp.cmake
+  BYPRODUCTS ${SPH_GIT_COMMIT_HEADER}
+  COMMENT "Stamping the git commit")
+add_dependencies(sph_runner sph_git_commit)
+target_include_directories(sph_runner PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(sph_runner PRIVATE
-  SPH_VERSION="${PROJECT_VERSION}" SPH_GIT_COMMIT="${SPH_GIT_COMMIT}"
+  SPH_VERSION="${PROJECT_VERSION}"
   SPH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   SPH_FLAGS="${SPH_FLAGS_STRING} ${CMAKE_CXX_FLAGS_RELEASE}" SPH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 # `sph bench` builds its fixed cases from the scenes of this source tree unless --root names another.

@@ -1,5 +1,7 @@
 #include "runner/version.h"
 
+#include "runner/git_commit.h"  // generated at build time (apps/git_commit_stamp.cmake)
+
 namespace sph {
 
 nlohmann::json build_info() {

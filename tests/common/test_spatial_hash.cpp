@@ -218,8 +218,9 @@ double pruned_fraction(const std::vector<Vec3>& x, const Vec3& lo, const Vec3& h
     for (int r = 0; r < n_all; ++r) {
       all_count += all[r][1] - all[r][0];
       for (int s = all[r][0]; s < all[r][1]; ++s)
-        if ((x[i] - x[order[s]]).squaredNorm() < cell * cell)
+        if ((x[i] - x[order[s]]).squaredNorm() < cell * cell) {
           EXPECT_NE(std::find(kept.begin(), kept.end(), order[s]), kept.end()) << i << " misses " << order[s];
+        }
     }
   }
   return 1.0 - static_cast<double>(pruned_count) / all_count;
