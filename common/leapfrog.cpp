@@ -1,13 +1,13 @@
 #include "common/leapfrog.h"
 
+#include <omp.h>
+
 namespace sph {
 
-void leapfrog_advance(ParticleSet& p, Real dt, Real sim_scale, Real dt_prev) {
-  const Index n = static_cast<Index>(p.size());
+void leapfrog_advance_range(ParticleSet& p, Real dt, Real sim_scale, Real dt_prev, Index first, Index last) {
   const Real to_scene = dt / sim_scale;
   const Real kick = 0.5 * (dt_prev + dt);  // = dt exactly when dt_prev = dt
-#pragma omp parallel for schedule(static)
-  for (Index i = 0; i < n; ++i) {
+  for (Index i = first; i < last; ++i) {
     if (p.flags[i] & (kFixed | kKinematic)) continue;
     const Vec3& a = p.acceleration[i];
     // A new particle starts from v(t): v(t + dt/2) = v(t) + a dt/2.
@@ -18,6 +18,16 @@ void leapfrog_advance(ParticleSet& p, Real dt, Real sim_scale, Real dt_prev) {
     p.velocity_eval[i] = v_half + a * (0.5 * dt);
     p.position[i] += v_half * to_scene;
     p.flags[i] &= static_cast<std::uint8_t>(~kNeedsStart);
+  }
+}
+
+void leapfrog_advance(ParticleSet& p, Real dt, Real sim_scale, Real dt_prev) {
+  const Index n = static_cast<Index>(p.size());
+#pragma omp parallel
+  {
+    const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+    leapfrog_advance_range(p, dt, sim_scale, dt_prev, static_cast<Index>(static_cast<long>(n) * thread / threads),
+                           static_cast<Index>(static_cast<long>(n) * (thread + 1) / threads));
   }
 }
 

@@ -17,6 +17,9 @@ namespace sph {
 // and wall damping, is predicted as v(t + dt/2) + a(t) dt/2 (FLUIDS uses the average of the
 // two half-step velocities, which is the velocity of the previous time, one step late).
 void leapfrog_advance(ParticleSet& particles, Real dt, Real sim_scale, Real dt_prev);
+// The same for particles [first, last) only, serially: for a caller that splits the
+// particles among its threads as its other passes do (each particle is independent).
+void leapfrog_advance_range(ParticleSet& particles, Real dt, Real sim_scale, Real dt_prev, Index first, Index last);
 inline void leapfrog_advance(ParticleSet& particles, Real dt, Real sim_scale) {
   leapfrog_advance(particles, dt, sim_scale, dt);
 }

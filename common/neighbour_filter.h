@@ -148,6 +148,20 @@ inline std::pair<Index, Index> balanced_run(const std::uint32_t* offset, Index n
           balanced_share_start(offset, n, size, thread + 1, threads)};
 }
 
+// The particles [first, last) of this thread's balanced run of units of `size` (inside an
+// OpenMP parallel region; all n outside one): a pass that packs its particles' inputs
+// before it sums them packs those it will sum, so what it writes stays in its core's cache.
+inline std::pair<Index, Index> balanced_particles(const std::uint32_t* offset, Index n, Index size) {
+  const auto [first, last] = balanced_run(offset, n, size);
+  return {std::min<Index>(n, first * size), std::min<Index>(n, last * size)};
+}
+
+// The particles for_each_row gives this thread's body (the same arguments).
+inline std::pair<Index, Index> for_each_row_particles(bool filter, const NeighbourList& candidates, Index n,
+                                                      const NeighbourList& out) {
+  return balanced_particles((filter ? candidates : out).offset.data(), n, NeighbourList::kFilterChunk);
+}
+
 // Inside an OpenMP parallel region: body(i) for every particle i < n, chunk by chunk
 // (kFilterChunk particles; each thread takes a balanced run of them, balanced_share_start),
 // with row i of `out` first filtered from `candidates` when `filter`, then a barrier. Each

@@ -360,6 +360,7 @@ namespace {
 // The skin is used as if this much (relatively) smaller, so that rounding in the distances
 // and displacements can never let a pair within radius escape the candidates.
 constexpr double kSkinSlack = 1e-9;
+constexpr int kMaxCheckThreads = 64;  // threads the displacement check splits over, at most
 }  // namespace
 
 void SkinNeighbourLists::configure(Real radius, Real skin) {
@@ -372,21 +373,44 @@ void SkinNeighbourLists::configure(Real radius, Real skin) {
 
 bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const {
   if (!built_ || positions.size() != built_at_.size()) return true;
-  Real first = 0, second = 0;  // the two largest squared displacements
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const Real d2 = (positions[i] - built_at_[i]).squaredNorm();
-    if (d2 > second) {
-      if (d2 > first) {
-        second = first;
-        first = d2;
-      } else {
-        second = d2;
+  const Index n = static_cast<Index>(positions.size());
+  // The two largest squared displacements of each thread's run of particles, then of all:
+  // the largest values do not depend on how the particles were split. Each thread reads the
+  // particles it sums in the passes (its balanced run of the candidates' rows), so the
+  // positions that it then advances stay in its core's cache.
+  struct TopTwo {
+    Real first = 0, second = 0;
+    bool nan = false;
+    void add(Real d2) {
+      if (d2 > second) {
+        if (d2 > first) {
+          second = first;
+          first = d2;
+        } else {
+          second = d2;
+        }
+      } else if (d2 != d2) {
+        nan = true;
       }
-    } else if (d2 != d2) {
-      return true;  // NaN
     }
+  };
+  std::array<TopTwo, kMaxCheckThreads> top{};
+  int threads = 1;
+#pragma omp parallel if (n > 4096) num_threads(std::min(omp_get_max_threads(), kMaxCheckThreads))
+  {
+#pragma omp single
+    threads = omp_get_num_threads();
+    const auto [first, last] = neighbour_filter::balanced_particles(candidates_.offset.data(), n, 1);
+    TopTwo& mine = top[omp_get_thread_num()];
+    for (Index i = first; i < last; ++i) mine.add((positions[i] - built_at_[i]).squaredNorm());
   }
-  return !(std::sqrt(first) + std::sqrt(second) < skin_ * (1 - kSkinSlack));
+  TopTwo all;
+  for (int t = 0; t < threads; ++t) {
+    if (top[t].nan) return true;  // NaN
+    all.add(top[t].first);
+    all.add(top[t].second);
+  }
+  return !(std::sqrt(all.first) + std::sqrt(all.second) < skin_ * (1 - kSkinSlack));
 }
 
 void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions,

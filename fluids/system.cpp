@@ -336,8 +336,9 @@ void System::density_pressure_pass() {
 #pragma omp parallel
   {
     if (filter) {
-#pragma omp for schedule(static)
-      for (Index i = 0; i < n; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+      const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_);
+      for (Index i = first; i < last; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+#pragma omp barrier
     }
     // Every row is filtered (extensions may read it), also where i is not in pressure.
     neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, density_pressure_of);
@@ -493,21 +494,35 @@ Real System::potential_energy() const {
 }
 
 void System::integrate() {
-  leapfrog_advance(particles_, dt_, sim_scale(), dt_prev_);
   // Handles and fixed particles: positions prescribed, velocity that of the path.
   const Real t_next = time_ + dt();
   const Index n = static_cast<Index>(particles_.size());
-  for (Index i = 0; i < n; ++i) {
-    if (particles_.flags[i] & kFixed) {
-      particles_.velocity[i].setZero();
-      particles_.velocity_eval[i].setZero();
-    } else if (handle_of_[i] >= 0) {
-      const auto& path = scene_.handles[handle_of_[i]].path;
-      particles_.position[i] = anchor_[i] + path_offset(path, t_next);
-      const Vec3 v = path_velocity(path, t_next) * sim_scale();
-      particles_.velocity[i] = v;
-      particles_.velocity_eval[i] = v;
+  auto prescribe = [&](Index first, Index last) {
+    for (Index i = first; i < last; ++i) {
+      if (particles_.flags[i] & kFixed) {
+        particles_.velocity[i].setZero();
+        particles_.velocity_eval[i].setZero();
+      } else if (handle_of_[i] >= 0) {
+        const auto& path = scene_.handles[handle_of_[i]].path;
+        particles_.position[i] = anchor_[i] + path_offset(path, t_next);
+        const Vec3 v = path_velocity(path, t_next) * sim_scale();
+        particles_.velocity[i] = v;
+        particles_.velocity_eval[i] = v;
+      }
     }
+  };
+  // Each thread advances the run of particles it summed the forces of (with neighbour
+  // lists: neighbour_filter::balanced_run), whose accelerations and positions its core holds.
+  const bool balanced = neighbours_.offset.size() == particles_.size() + 1 && n > 0;
+#pragma omp parallel if (n > 4096)
+  {
+    const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+    const auto [first, last] =
+        balanced ? neighbour_filter::balanced_run(neighbours_.offset.data(), n, 1)
+                 : std::pair<Index, Index>(static_cast<Index>(static_cast<long>(n) * thread / threads),
+                                           static_cast<Index>(static_cast<long>(n) * (thread + 1) / threads));
+    leapfrog_advance_range(particles_, dt_, sim_scale(), dt_prev_, first, last);
+    prescribe(first, last);
   }
 }
 

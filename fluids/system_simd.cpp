@@ -92,8 +92,11 @@ void System::uniform_fluid_density() {
   const Real* packed = reinterpret_cast<const Real*>(in);
 #pragma omp parallel
   {
-#pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+    {
+      const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_);
+      for (Index i = first; i < last; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+    }
+#pragma omp barrier
     // Each particle writes only its own slots.
     neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, [&](Index i) {
       const Vec3& xi = p.position[i];
@@ -174,13 +177,13 @@ void System::uniform_fluid_forces() {
   const Real* pressure = force_pressure();
 #pragma omp parallel
   {
-#pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i)
+    // Each particle writes only its own slots; each thread takes the same balanced run of
+    // particles every step (neighbour_filter::balanced_share_start), and packs their inputs.
+    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+    for (Index i = first; i < last; ++i)
       in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.velocity_eval[i].x(),
                p.velocity_eval[i].y(), p.velocity_eval[i].z(), pressure[i], p.mass[i] / p.density[i]};
-    // Each particle writes only its own slots; each thread takes the same balanced run of
-    // particles every step (neighbour_filter::balanced_share_start).
-    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+#pragma omp barrier
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       const Vec3& vi = p.velocity_eval[i];
@@ -282,10 +285,10 @@ void System::uniform_pressure_corrections() {
   VolumeInput* in = correction_input_.data();
 #pragma omp parallel
   {
-#pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i)
-      in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i] / p.density[i]};
     const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+    for (Index i = first; i < last; ++i)
+      in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i] / p.density[i]};
+#pragma omp barrier
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       WallList near;

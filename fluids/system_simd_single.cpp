@@ -103,14 +103,14 @@ void System::uniform_fluid_forces_single() {
   const Real* pressure = force_pressure();
 #pragma omp parallel
   {
-#pragma omp for schedule(static)
-    for (Index i = 0; i < n; ++i) {
+    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);  // (and packs their inputs)
+    for (Index i = first; i < last; ++i) {
       const Vec3 &x = p.position[i], &v = p.velocity_eval[i];
       in[i] = {static_cast<float>(x.x()), static_cast<float>(x.y()),  static_cast<float>(x.z()),
                static_cast<float>(v.x()), static_cast<float>(v.y()),  static_cast<float>(v.z()),
                static_cast<float>(pressure[i]), static_cast<float>(p.mass[i] / p.density[i])};
     }
-    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+#pragma omp barrier
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       const Real pi = pressure[i], rhoi = p.density[i];
