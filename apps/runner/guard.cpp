@@ -1,5 +1,6 @@
 #include "runner/guard.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -68,16 +69,29 @@ RunGuard::Sums RunGuard::sums(const System& system, bool probe) const {
   const Vec3 g = system.scene().solver.gravity;
   const auto& pg = system.scene().solver.point_gravity;
   const Real scale = system.sim_scale();
-  Sums out;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (probe)
-      out.probe += p.position[i].sum() + p.velocity[i].sum() + p.velocity_eval[i].sum() + p.density[i] + p.pressure[i];
-    if (i < handle_of.size() && handle_of[i] >= 0) continue;
-    out.energy += p.mass[i] * (0.5 * p.velocity_eval[i].squaredNorm() - g.dot(p.position[i] * scale));
-    // Point gravity pulls with constant strength toward its centre: potential strength * distance.
-    if (pg) out.energy += p.mass[i] * pg->strength * (pg->center - p.position[i]).norm() * scale;
-    out.mass += p.mass[i];
+  // Chunks of kChunk particles, each summed in order, then the chunks in order: the same sums
+  // at any thread count. Run in parallel, so each core reads the particles it advanced in
+  // the step rather than one core reading them all (and then waiting for them to come back).
+  constexpr Index kChunk = 4096;
+  const Index n = static_cast<Index>(p.size());
+  const Index chunks = (n + kChunk - 1) / kChunk;
+  std::vector<Sums>& part = chunk_sums_;
+  part.assign(chunks, Sums{});
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (Index c = 0; c < chunks; ++c) {
+    Sums& out = part[c];
+    for (Index i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      if (probe)
+        out.probe += p.position[i].sum() + p.velocity[i].sum() + p.velocity_eval[i].sum() + p.density[i] + p.pressure[i];
+      if (static_cast<std::size_t>(i) < handle_of.size() && handle_of[i] >= 0) continue;
+      out.energy += p.mass[i] * (0.5 * p.velocity_eval[i].squaredNorm() - g.dot(p.position[i] * scale));
+      // Point gravity pulls with constant strength toward its centre: potential strength * distance.
+      if (pg) out.energy += p.mass[i] * pg->strength * (pg->center - p.position[i]).norm() * scale;
+      out.mass += p.mass[i];
+    }
   }
+  Sums out;
+  for (const Sums& c : part) out.probe += c.probe, out.energy += c.energy, out.mass += c.mass;
   return out;
 }
 

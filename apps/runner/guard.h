@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "fluids/system.h"
 
@@ -62,6 +63,7 @@ class RunGuard {
   Real start_above_floor_ = 0;   // J, the starting energy measured from the domain's lowest point
   Real worst_excess_ = -INFINITY;
   bool checks_energy_ = true;
+  mutable std::vector<Sums> chunk_sums_;  // scratch of sums(): no allocation after the first step
 };
 
 }  // namespace sph
