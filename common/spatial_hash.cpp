@@ -374,42 +374,25 @@ void SkinNeighbourLists::configure(Real radius, Real skin) {
 bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const {
   if (!built_ || positions.size() != built_at_.size()) return true;
   const Index n = static_cast<Index>(positions.size());
-  // The two largest squared displacements of each thread's run of particles, then of all:
-  // the largest values do not depend on how the particles were split. Each thread reads the
-  // particles it sums in the passes (its balanced run of the candidates' rows), so the
-  // positions that it then advances stay in its core's cache.
-  struct TopTwo {
-    Real first = 0, second = 0;
-    bool nan = false;
-    void add(Real d2) {
-      if (d2 > second) {
-        if (d2 > first) {
-          second = first;
-          first = d2;
-        } else {
-          second = d2;
-        }
-      } else if (d2 != d2) {
-        nan = true;
-      }
-    }
-  };
-  std::array<TopTwo, kMaxCheckThreads> top{};
+  // Each thread takes the particles it sums in the passes (its balanced run of the
+  // candidates' rows), so the positions it then advances stay in its core's cache; the
+  // largest values do not depend on how the particles were split.
+  std::array<Displacements, kMaxCheckThreads> part{};
   int threads = 1;
 #pragma omp parallel if (n > 4096) num_threads(std::min(omp_get_max_threads(), kMaxCheckThreads))
   {
 #pragma omp single
     threads = omp_get_num_threads();
     const auto [first, last] = neighbour_filter::balanced_particles(candidates_.offset.data(), n, 1);
-    TopTwo& mine = top[omp_get_thread_num()];
-    for (Index i = first; i < last; ++i) mine.add((positions[i] - built_at_[i]).squaredNorm());
+    part[omp_get_thread_num()] = displacements(positions, first, last);
   }
-  TopTwo all;
-  for (int t = 0; t < threads; ++t) {
-    if (top[t].nan) return true;  // NaN
-    all.add(top[t].first);
-    all.add(top[t].second);
-  }
+  Displacements all;
+  for (int t = 0; t < threads; ++t) all.merge(part[t]);
+  return needs_rebuild(all, positions.size());
+}
+
+bool SkinNeighbourLists::needs_rebuild(const Displacements& all, std::size_t particles) const {
+  if (!built_ || particles != built_at_.size() || all.nan) return true;
   return !(std::sqrt(all.first) + std::sqrt(all.second) < skin_ * (1 - kSkinSlack));
 }
 

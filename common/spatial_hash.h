@@ -231,6 +231,33 @@ class SkinNeighbourLists {
   // or more (a NaN displacement counts as too large). Serial; largest values do not depend
   // on the order they are visited in.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
+  // The same test in parts, for a caller that visits the particles anyway: the two largest
+  // squared displacements since the rebuild over particles [first, last) (a NaN noted), the
+  // parts merged in any order, then the verdict. Gives needs_rebuild(positions) exactly when
+  // the parts cover every particle (and the candidates were built for as many).
+  struct Displacements {
+    Real first = 0, second = 0;  // the two largest squared displacements
+    bool nan = false;
+    void add(Real d2) {
+      if (d2 > second) {
+        if (d2 > first) {
+          second = first;
+          first = d2;
+        } else {
+          second = d2;
+        }
+      } else if (d2 != d2) {
+        nan = true;
+      }
+    }
+    void merge(const Displacements& o) { add(o.first), add(o.second), nan = nan || o.nan; }
+  };
+  Displacements displacements(const std::vector<Vec3>& positions, Index first, Index last) const {
+    Displacements out;
+    for (Index i = first; i < last; ++i) out.add((positions[i] - built_at_[i]).squaredNorm());
+    return out;
+  }
+  bool needs_rebuild(const Displacements& all, std::size_t particles) const;
   // New candidates; `hash` must have been built from `positions`. `staging`: as for
   // build_neighbour_list (the System passes the storage of this step's filtered rows, which
   // are written after the rebuild).

@@ -89,7 +89,10 @@ System::System(SystemSetup setup)
 // come within h of one that is not a candidate; then, at most every kReorderEvery steps, the
 // particles are renumbered in cell order first. Every step keeps the candidates within h.
 void System::update_neighbourhoods(bool may_reorder) {
-  if (skin_lists_.needs_rebuild(particles_.position)) {
+  const bool moved_valid = moved_.valid && moved_.step == steps_;
+  moved_.valid = false;
+  if (moved_valid ? skin_lists_.needs_rebuild(moved_.displacements, particles_.size())
+                  : skin_lists_.needs_rebuild(particles_.position)) {
     if (may_reorder && scene_.solver.spatial_sort && (last_reorder_ < 0 || steps_ - last_reorder_ >= kReorderEvery)) {
       reorder_particles();
       last_reorder_ = steps_;
@@ -156,6 +159,7 @@ void System::save_state(StateWriter& out) const {
 }
 
 void System::load_state(StateReader& in) {
+  moved_ = {};
   in.section("system");
   in(particles_), in(handle_of_), in(anchor_), in(emitter_accumulator_), in(rng_.state);
   in(time_), in(dt_), in(dt_prev_), in(allowed_dt_), in(last_limit_.dt), in(last_limit_.what);
@@ -514,15 +518,30 @@ void System::integrate() {
   // Each thread advances the run of particles it summed the forces of (with neighbour
   // lists: neighbour_filter::balanced_run), whose accelerations and positions its core holds.
   const bool balanced = neighbours_.offset.size() == particles_.size() + 1 && n > 0;
-#pragma omp parallel if (n > 4096)
+  // With candidate lists, the threads also measure how far their particles have moved since
+  // the lists were built (the next step's rebuild check).
+  const bool measure = skin_lists_.built_at().size() == particles_.size() && n > 0;
+  constexpr int kMaxThreads = 64;
+  std::array<SkinNeighbourLists::Displacements, kMaxThreads> part{};
+  int threads_used = 1;
+#pragma omp parallel if (n > 4096) num_threads(std::min(omp_get_max_threads(), kMaxThreads))
   {
     const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+#pragma omp single nowait
+    threads_used = threads;
     const auto [first, last] =
         balanced ? neighbour_filter::balanced_run(neighbours_.offset.data(), n, 1)
                  : std::pair<Index, Index>(static_cast<Index>(static_cast<long>(n) * thread / threads),
                                            static_cast<Index>(static_cast<long>(n) * (thread + 1) / threads));
     leapfrog_advance_range(particles_, dt_, sim_scale(), dt_prev_, first, last);
     prescribe(first, last);
+    if (measure) part[thread] = skin_lists_.displacements(particles_.position, first, last);
+  }
+  moved_ = {};
+  if (measure) {
+    for (int t = 0; t < threads_used; ++t) moved_.displacements.merge(part[t]);
+    moved_.valid = true;
+    moved_.step = steps_ + 1;  // (step() counts this step after integrate())
   }
 }
 

@@ -49,7 +49,10 @@ class System {
   // min(dt, courant * stable_step().dt), chosen at the start of the step.
   void step();
 
-  ParticleSet& particles() { return particles_; }
+  ParticleSet& particles() {
+    moved_.valid = false;  // (the caller may move particles: the step's own check is stale)
+    return particles_;
+  }
   const ParticleSet& particles() const { return particles_; }
   const Scene& scene() const { return scene_; }
   // Whether this scene's force pass is the vectorised one, the pass solver.fluid_precision
@@ -225,6 +228,13 @@ class System {
   // This step's neighbours are left to the density pass to filter from the candidates
   // (update_neighbourhoods sets it where that pass runs).
   bool filter_in_density_ = false;
+  // The Verlet displacement check, done by the leapfrog's threads on the particles they have
+  // just advanced (in cache) instead of in a pass of its own; good for the next step only.
+  struct MovedSinceRebuild {
+    bool valid = false;
+    long step = -1;  // the step count it was taken at
+    SkinNeighbourLists::Displacements displacements;
+  } moved_;
   std::vector<bool> material_present_;  // at the start or from an emitter
   // The adaptive step's limits by name (StepLimit::what), built once.
   struct LimitNames {
