@@ -374,6 +374,18 @@ void System::compute_forces() {
   colliders_.apply(p, dt());
 }
 
+// This thread's run of particles in the leapfrog: the run it summed forces for where there
+// are neighbour lists (neighbour_filter::balanced_run), whose accelerations and positions
+// its core then holds; an even split otherwise.
+std::pair<Index, Index> System::thread_run() const {
+  const Index n = static_cast<Index>(particles_.size());
+  if (n > 0 && neighbours_.offset.size() == particles_.size() + 1)
+    return neighbour_filter::balanced_run(neighbours_.offset.data(), n, 1);
+  const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+  return {static_cast<Index>(static_cast<long>(n) * thread / threads),
+          static_cast<Index>(static_cast<long>(n) * (thread + 1) / threads)};
+}
+
 template <bool kAllInPressure>
 void System::force_pass() {
   ParticleSet& p = particles_;
@@ -515,9 +527,7 @@ void System::integrate() {
       }
     }
   };
-  // Each thread advances the run of particles it summed the forces of (with neighbour
-  // lists: neighbour_filter::balanced_run), whose accelerations and positions its core holds.
-  const bool balanced = neighbours_.offset.size() == particles_.size() + 1 && n > 0;
+  // Each thread advances the run of particles it summed the forces of (thread_run).
   // With candidate lists, the threads also measure how far their particles have moved since
   // the lists were built (the next step's rebuild check).
   const bool measure = skin_lists_.built_at().size() == particles_.size() && n > 0;
@@ -526,13 +536,10 @@ void System::integrate() {
   int threads_used = 1;
 #pragma omp parallel if (n > 4096) num_threads(std::min(omp_get_max_threads(), kMaxThreads))
   {
-    const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+    const int thread = omp_get_thread_num();
 #pragma omp single nowait
-    threads_used = threads;
-    const auto [first, last] =
-        balanced ? neighbour_filter::balanced_run(neighbours_.offset.data(), n, 1)
-                 : std::pair<Index, Index>(static_cast<Index>(static_cast<long>(n) * thread / threads),
-                                           static_cast<Index>(static_cast<long>(n) * (thread + 1) / threads));
+    threads_used = omp_get_num_threads();
+    const auto [first, last] = thread_run();
     leapfrog_advance_range(particles_, dt_, sim_scale(), dt_prev_, first, last);
     prescribe(first, last);
     if (measure) part[thread] = skin_lists_.displacements(particles_.position, first, last);

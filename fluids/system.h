@@ -129,6 +129,7 @@ class System {
  private:
   void update_neighbourhoods(bool may_reorder);
   void reorder_particles();
+  std::pair<Index, Index> thread_run() const;  // inside a parallel region
   // The walls within h of a particle under the mirror boundary: pointers into wall_planes_
   // (left uninitialised, so a scene without the mirror boundary pays nothing for the list).
   struct WallList {
