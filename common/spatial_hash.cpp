@@ -47,6 +47,9 @@ void SpatialHash::configure(const Vec3& lo, const Vec3& hi, Real cell_size) {
   cell_width_ = cell_size * (1 + kCellSlack);
   inv_cell_size_ = 1.0 / cell_width_;
   dims_ = dims;
+  for (int a = 0; a < 3; ++a)
+    prune_margin_[a] = 1e-6 * cell_width_ +
+                       8 * std::numeric_limits<Real>::epsilon() * (std::abs(lo[a]) + dims[a] * cell_width_);
   cell_start_.assign(static_cast<std::size_t>(cells) + 1, 0);
   sorted_.clear();
   particle_cell_.clear();

@@ -79,8 +79,8 @@ class SpatialHash {
   // As candidate_rows, less the cells that hold no particle closer to p than `radius`: a row
   // whose cells' y-z slab is that far is left out, and so are its end cells where they are
   // that far. A cell's box is its grid interval, unbounded on the grid's outer faces (the
-  // clamped particles), widened by kPruneMargin cell widths for rounding in the cell
-  // coordinates. What is left out could not have passed a distance test against `radius`,
+  // clamped particles), widened for rounding in the cell coordinates and the box's edges
+  // (prune_margin_). What is left out could not have passed a distance test against `radius`,
   // and the rows kept are the same slots in the same order: lists built from them are those
   // of candidate_rows. About a quarter of the candidates of 27 cells are left out at
   // radius == cell_size (the corners and edges of the 3x3x3 block beyond the sphere).
@@ -92,8 +92,8 @@ class SpatialHash {
     for (int a = 0; a < 3; ++a)
       for (int d = 0; d < 3; ++d) {
         const int k = c[a] + d - 1;
-        const Real below = k > 0 ? lo_[a] + k * cell_width_ - cell_width_ * kPruneMargin - p[a] : 0;
-        const Real above = k < dims_[a] - 1 ? p[a] - (lo_[a] + (k + 1) * cell_width_ + cell_width_ * kPruneMargin) : 0;
+        const Real below = k > 0 ? lo_[a] + k * cell_width_ - prune_margin_[a] - p[a] : 0;
+        const Real above = k < dims_[a] - 1 ? p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]) : 0;
         const Real g = std::max<Real>({0, below, above});
         gap[a][d] = g * g;
       }
@@ -133,7 +133,9 @@ class SpatialHash {
   Real cell_size_ = 1;
   Real inv_cell_size_ = 1;
   Real cell_width_ = 1;  // the cells' true width: cell_size * (1 + the slack)
-  static constexpr Real kPruneMargin = 1e-6;  // rounding margin of candidate_rows_within, in cell widths
+  // candidate_rows_within's margin per axis: 1e-6 cell widths, plus a few ulps of the grid's
+  // coordinates (a grid far from the origin rounds its cell edges more coarsely).
+  std::array<Real, 3> prune_margin_{0, 0, 0};
   std::array<int, 3> dims_{1, 1, 1};
   std::vector<int> cell_start_;      // size cells + 1: particles of cell c are sorted_[start[c], start[c+1])
   std::vector<Index> sorted_;        // particle indices ordered by cell
@@ -228,8 +230,8 @@ class SkinNeighbourLists {
 
   // True when the candidates may miss a neighbour at `positions`: never built, another
   // particle count, or the two largest displacements since the rebuild summing to the skin
-  // or more (a NaN displacement counts as too large). Serial; largest values do not depend
-  // on the order they are visited in.
+  // or more (a NaN displacement counts as too large). In parallel, each thread on its
+  // balanced run of the candidates' rows; the largest values do not depend on the split.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
   // The same test in parts, for a caller that visits the particles anyway: the two largest
   // squared displacements since the rebuild over particles [first, last) (a NaN noted), the

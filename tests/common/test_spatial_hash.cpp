@@ -236,6 +236,14 @@ TEST(SpatialHash, PrunedRowsKeepEveryNeighbourAndLeaveOutAQuarter) {
   EXPECT_GT(inside, 0.85 * expected);
 }
 
+// Far from the origin the cell edges round more coarsely (an ulp of 1e6 is 1e-10, of the
+// cell 1e-17): the pruned rows keep every neighbour there too.
+TEST(SpatialHash, GridFarFromTheOriginMatchesBruteForce) {
+  const Vec3 lo(1e6, -2e5, 3e4), hi = lo + Vec3(0.8, 0.6, 0.5);
+  const auto x = random_points(2500, lo - Vec3::Constant(0.05), hi + Vec3::Constant(0.05), 23);
+  expect_matches_brute_force(lo, hi, 0.1, 0.1, x);
+}
+
 TEST(SpatialHash, GridWithOneCell) {
   const Vec3 lo(0, 0, 0), hi(0.5, 0.5, 0.5);
   const auto x = random_points(600, Vec3::Constant(-0.2), Vec3::Constant(0.7), 6);
