@@ -82,7 +82,8 @@ RunGuard::Sums RunGuard::sums(const System& system, bool probe) const {
     Sums& out = part[c];
     for (Index i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
       if (probe)
-        out.probe += p.position[i].sum() + p.velocity[i].sum() + p.velocity_eval[i].sum() + p.density[i] + p.pressure[i];
+        out.probe += p.position[i].sum() + p.velocity[i].sum() + p.velocity_eval[i].sum() + p.density[i] +
+                     p.pressure[i];
       if (static_cast<std::size_t>(i) < handle_of.size() && handle_of[i] >= 0) continue;
       out.energy += p.mass[i] * (0.5 * p.velocity_eval[i].squaredNorm() - g.dot(p.position[i] * scale));
       // Point gravity pulls with constant strength toward its centre: potential strength * distance.
