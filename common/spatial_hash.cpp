@@ -363,7 +363,6 @@ namespace {
 // The skin is used as if this much (relatively) smaller, so that rounding in the distances
 // and displacements can never let a pair within radius escape the candidates.
 constexpr double kSkinSlack = 1e-9;
-constexpr int kMaxCheckThreads = 64;  // threads the displacement check splits over, at most
 }  // namespace
 
 void SkinNeighbourLists::configure(Real radius, Real skin) {
@@ -376,22 +375,9 @@ void SkinNeighbourLists::configure(Real radius, Real skin) {
 
 bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const {
   if (!built_ || positions.size() != built_at_.size()) return true;
-  const Index n = static_cast<Index>(positions.size());
-  // Each thread takes the particles it sums in the passes (its balanced run of the
-  // candidates' rows), so the positions it then advances stay in its core's cache; the
-  // largest values do not depend on how the particles were split.
-  std::array<Displacements, kMaxCheckThreads> part{};
-  int threads = 1;
-#pragma omp parallel if (n > 4096) num_threads(std::min(omp_get_max_threads(), kMaxCheckThreads))
-  {
-#pragma omp single
-    threads = omp_get_num_threads();
-    const auto [first, last] = neighbour_filter::balanced_particles(candidates_.offset.data(), n, 1);
-    part[omp_get_thread_num()] = displacements(positions, first, last);
-  }
-  Displacements all;
-  for (int t = 0; t < threads; ++t) all.merge(part[t]);
-  return needs_rebuild(all, positions.size());
+  // Serial: the System measures the displacements in its leapfrog's threads instead (the
+  // parts' form below) and calls this only when something touched the particles since.
+  return needs_rebuild(displacements(positions, 0, static_cast<Index>(positions.size())), positions.size());
 }
 
 bool SkinNeighbourLists::needs_rebuild(const Displacements& all, std::size_t particles) const {

@@ -230,8 +230,8 @@ class SkinNeighbourLists {
 
   // True when the candidates may miss a neighbour at `positions`: never built, another
   // particle count, or the two largest displacements since the rebuild summing to the skin
-  // or more (a NaN displacement counts as too large). In parallel, each thread on its
-  // balanced run of the candidates' rows; the largest values do not depend on the split.
+  // or more (a NaN displacement counts as too large). Serial; largest values do not depend
+  // on the order they are visited in.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
   // The same test in parts, for a caller that visits the particles anyway: the two largest
   // squared displacements since the rebuild over particles [first, last) (a NaN noted), the
