@@ -154,6 +154,18 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool dist
 
 
 
+namespace {
+constexpr Index kBuildChunk = 1024;      // rows per chunk of a build
+constexpr std::size_t kChunkSlack = 512;  // entries a chunk asks for beyond its sixteenth more
+// A chunk's request: its rows' entries at the last build, a sixteenth more and kChunkSlack.
+std::size_t chunk_request(std::size_t used) { return used + used / 16 + kChunkSlack; }
+}  // namespace
+
+std::size_t staging_request(std::size_t entries, Index n) {  // at least the chunks' requests summed
+  const std::size_t chunks = (static_cast<std::size_t>(n) + kBuildChunk - 1) / kBuildChunk;
+  return entries + entries / 16 + kChunkSlack * chunks;
+}
+
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out, bool distances, std::vector<Index>* staging) {
   const std::vector<Index>& order = hash.sorted_indices();
@@ -184,7 +196,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
   out.offset[0] = 0;
   out.row_end.clear();  // compressed rows
   bool too_many = false;
-  constexpr Index kChunk = 1024;
+  constexpr Index kChunk = kBuildChunk;
   const Index chunks = (n + kChunk - 1) / kChunk;
   if (out.blocks_.size() < static_cast<std::size_t>(chunks)) out.blocks_.resize(chunks);
   // With a staging area, each chunk writes its rows straight into a part of `staging` (its
@@ -218,7 +230,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
       std::size_t room = 0;
       block.staged = NeighbourList::Block::kNotStaged;
       if (staged) {
-        const std::size_t want = block.used + block.used / 16 + 512;  // block.used: the last build's
+        const std::size_t want = chunk_request(block.used);  // block.used: the last build's
         const std::size_t at = staging_used.fetch_add(want);
         if (at + want <= staging->size()) stage = staging->data() + at, room = want, block.staged = at;
       }
@@ -330,10 +342,12 @@ void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourLi
   out.offset.resize(static_cast<std::size_t>(n) + 1);
   out.offset[n] = candidates.offset[n];
   out.row_end.resize(n);
-  // (resize keeps the capacity: this allocates only when the candidates outgrow every
-  // earlier list, and then leaves an eighth more, which the next rebuild's staging uses)
-  if (out.index.capacity() < candidates.index.size())
-    out.index.reserve(candidates.index.size() + candidates.index.size() / 8);
+  // (resize keeps the capacity.) The next rebuild stages its rows here: this allocates only
+  // when the candidates outgrow what that asks for (staging_request), and then leaves an
+  // eighth more. Holding just the candidates would not do: rows grown by a few percent
+  // would then send the last chunks of every rebuild to blocks of their own.
+  const std::size_t request = staging_request(candidates.index.size(), n);
+  if (out.index.capacity() < request) out.index.reserve(request + candidates.index.size() / 8);
   out.index.resize(candidates.index.size());
   std::vector<Real>().swap(out.distance);  // filtered rows keep no distances (filter_row)
 }

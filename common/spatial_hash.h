@@ -201,6 +201,12 @@ struct NeighbourList {
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out, bool distances = true, std::vector<Index>* staging = nullptr);
 
+// What a staged build of a list of n rows asks of the staging area when the last build held
+// `entries` (each chunk of rows asks for its last count and some slack): a staging area of at
+// least this capacity places every chunk, so the build allocates nothing while the rows grow
+// by less than the slack.
+std::size_t staging_request(std::size_t entries, Index n);
+
 // The entries of `candidates` (a list over the same particles) that are closer than `radius`
 // at `positions` (the same test as build_neighbour_list), without distances, each row in the
 // candidates' order and in place (see NeighbourList). Parallel like
