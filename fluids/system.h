@@ -191,11 +191,12 @@ class System {
   Colliders colliders_;
   // What the vectorised force loop reads of each neighbour, one cache line per particle.
   struct alignas(64) ForceInput {
-    Real x, y, z, vx, vy, vz;  // position (scene units), velocity_eval
-    Real pressure, mass_over_density;
+    Real x, y, z, vx, vy, vz;  // position (metres), velocity_eval
+    Real mass_over_density;    // q = m / rho
+    Real pressure_q;           // p q (p the force pass's pressure)
   };
   std::vector<ForceInput> force_input_;
-  struct alignas(32) ForceInputSingle {  // the same in floats (uniform_fluid_forces_single)
+  struct alignas(32) ForceInputSingle {  // uniform_fluid_forces_single: position in scene units, in floats
     float x, y, z, vx, vy, vz, pressure, mass_over_density;
   };
   std::vector<ForceInputSingle> force_input_single_;
@@ -224,7 +225,7 @@ class System {
   // candidate lists at least this many steps after the last renumbering.
   static constexpr long kReorderEvery = 20;
   // Skin of the neighbour candidates, as a fraction of h (measured: docs/performance.md).
-  static constexpr Real kSkinFraction = 0.25;
+  static constexpr Real kSkinFraction = 0.2;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)
   // This step's neighbours are left to the density pass to filter from the candidates
   // (update_neighbourhoods sets it where that pass runs).

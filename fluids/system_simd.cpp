@@ -24,8 +24,10 @@ inline Real lane_sum(const __m256d v) {
 struct WallLanes {
   __m256d px, py, pz, nx, ny, nz, vx, vy, vz;
   WallLanes() = default;
-  explicit WallLanes(const WallPlane& w)
-      : px(_mm256_set1_pd(w.point.x())), py(_mm256_set1_pd(w.point.y())), pz(_mm256_set1_pd(w.point.z())),
+  // scale: the units of the positions it is given per scene unit (1, or sim_scale for metres).
+  explicit WallLanes(const WallPlane& w, Real scale = 1)
+      : px(_mm256_set1_pd(w.point.x() * scale)), py(_mm256_set1_pd(w.point.y() * scale)),
+        pz(_mm256_set1_pd(w.point.z() * scale)),
         nx(_mm256_set1_pd(w.normal.x())), ny(_mm256_set1_pd(w.normal.y())), nz(_mm256_set1_pd(w.normal.z())),
         vx(_mm256_set1_pd(w.velocity.x())), vy(_mm256_set1_pd(w.velocity.y())), vz(_mm256_set1_pd(w.velocity.z())) {}
   // (x - point).normal, summed ((x n_x + y n_y) + z n_z).
@@ -38,10 +40,11 @@ struct WallLanes {
 struct NearWalls {
   WallLanes lanes[6];
   __m256d distance_i[6];
-  NearWalls(const std::array<const WallPlane*, 6>& near, int count, const Vec3& xi) {
+  // xi in scene units; scale as for WallLanes (the distances come in its units).
+  NearWalls(const std::array<const WallPlane*, 6>& near, int count, const Vec3& xi, Real scale = 1) {
     for (int w = 0; w < count; ++w) {
-      lanes[w] = WallLanes(*near[w]);
-      distance_i[w] = _mm256_set1_pd(near[w]->distance(xi));
+      lanes[w] = WallLanes(*near[w], scale);
+      distance_i[w] = _mm256_set1_pd(near[w]->distance(xi) * scale);
     }
   }
 };
@@ -158,13 +161,16 @@ void System::uniform_fluid_density() {
 // force_pass<true> for the common case (every material in pressure, one viscosity), four
 // neighbours (and their mirror images) at a time (AVX2), with 1 / rho_i out of the sum:
 // a_i = 1/rho_i sum_j (m_j / rho_j) [-(p_i + p_j) grad W_spiky + mu lap W_visc (v_j - v_i)]
-// (Muller 2003 eqs. 10 and 14, without the 1/2 as in force_pass). Lanes are summed in a
-// fixed order: the result depends on the neighbour order only, not on the threads.
+// (Muller 2003 eqs. 10 and 14, without the 1/2 as in force_pass). The inputs are packed so
+// that a pair costs the fewest operations: positions in metres, q_j = m_j / rho_j and
+// p_j q_j, so the term is G rij + V (v_j - v_i) with G = -(p_i q_j + p_j q_j) grad W / rij and
+// V = mu lap W q_j. Lanes are summed in a fixed order: the result depends on the neighbour
+// order only, not on the threads.
 void System::uniform_fluid_forces() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
   const Real scale = sim_scale(), h = smoothing_radius();
-  const Real image_bound = h / scale * kImageBoundSlack;
+  const Real image_bound = h * kImageBoundSlack;  // metres
   const SpikyKernel spiky = spiky_;
   const ViscosityKernel viscosity = viscosity_;
   const Real mu = materials_.front().viscosity;  // the pair mean of one shared value
@@ -180,68 +186,64 @@ void System::uniform_fluid_forces() {
     // Each particle writes only its own slots; each thread takes the same balanced run of
     // particles every step (neighbour_filter::balanced_share_start), and packs their inputs.
     const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
-    for (Index i = first; i < last; ++i)
-      in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.velocity_eval[i].x(),
-               p.velocity_eval[i].y(), p.velocity_eval[i].z(), pressure[i], p.mass[i] / p.density[i]};
+    for (Index i = first; i < last; ++i) {
+      const Real q = p.mass[i] / p.density[i];
+      in[i] = {p.position[i].x() * scale, p.position[i].y() * scale, p.position[i].z() * scale,
+               p.velocity_eval[i].x(), p.velocity_eval[i].y(), p.velocity_eval[i].z(), q, pressure[i] * q};
+    }
 #pragma omp barrier
     for (Index i = first; i < last; ++i) {
-      const Vec3& xi = p.position[i];
-      const Vec3& vi = p.velocity_eval[i];
+      const ForceInput& own = in[i];
       const Real pi = pressure[i], rhoi = p.density[i];
       WallList near;
       const int walls = walls_near(i, near);
-      const NearWalls nw(near.plane, walls, xi);
+      const NearWalls nw(near.plane, walls, p.position[i], scale);
       const WallLanes* wall_lanes = nw.lanes;
       const __m256d* di = nw.distance_i;
-      const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
-      const __m256d vvxi = _mm256_set1_pd(vi.x()), vvyi = _mm256_set1_pd(vi.y()), vvzi = _mm256_set1_pd(vi.z());
-      const __m256d vpi = _mm256_set1_pd(pi), vh = _mm256_set1_pd(h), vscale = _mm256_set1_pd(scale);
+      const __m256d vxi = _mm256_set1_pd(own.x), vyi = _mm256_set1_pd(own.y), vzi = _mm256_set1_pd(own.z);
+      const __m256d vvxi = _mm256_set1_pd(own.vx), vvyi = _mm256_set1_pd(own.vy), vvzi = _mm256_set1_pd(own.vz);
+      const __m256d vpi = _mm256_set1_pd(pi), vh = _mm256_set1_pd(h);
       const __m256d vbound = _mm256_set1_pd(image_bound), two = _mm256_set1_pd(2.0);
-      const __m256d vgc = _mm256_set1_pd(spiky.gradient_coefficient), vzero = _mm256_setzero_pd();
-      const __m256d vmu = _mm256_set1_pd(mu), vlc = _mm256_set1_pd(viscosity.laplacian_coefficient);
-      const __m256d sign = _mm256_set1_pd(-0.0);
+      // -grad W_spiky = (3 c (h - r)^2 / r) rij; lap W_visc = 45 / (pi h^6) (h - r), times mu.
+      const __m256d vgc = _mm256_set1_pd(-spiky.gradient_coefficient), vzero = _mm256_setzero_pd();
+      const __m256d vlc = _mm256_set1_pd(viscous ? mu * viscosity.laplacian_coefficient : 0.0);
       __m256d ax = vzero, ay = vzero, az = vzero;
-      // One pair term per lane, times m_j / rho_j, where `keep` and r < h (r in metres, rij
-      // = x_i - x_j in metres): grad W_spiky = (-3 c (h - r)^2 / r) rij, zero at r = 0 as in
-      // SpikyKernel::gradient; lap W_visc = 45 / (pi h^6) (h - r).
-      auto add = [&](__m256d rx, __m256d ry, __m256d rz, __m256d r, __m256d vx, __m256d vy, __m256d vz,
-                     __m256d pj, __m256d qj, __m256d keep) {
+      // One pair term per lane where `keep` and r < h (rij = x_i - x_j, r = |rij|, metres). The
+      // padding lanes (i itself) give r = 0: there the gradient is zero, as in
+      // SpikyKernel::gradient, and so is v_j - v_i.
+      auto add = [&](__m256d rx, __m256d ry, __m256d rz, __m256d vx, __m256d vy, __m256d vz, __m256d qj,
+                     __m256d pqj, __m256d keep) {
+        const __m256d r =
+            _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz)));
         const __m256d inside = _mm256_and_pd(keep, _mm256_cmp_pd(r, vh, _CMP_LT_OQ));
         const __m256d positive = _mm256_cmp_pd(r, vzero, _CMP_GT_OQ);
         const __m256d d = _mm256_sub_pd(vh, r);
         const __m256d gf = _mm256_and_pd(
             _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(vgc, d), d), _mm256_blendv_pd(vh, r, positive)), positive);
-        const __m256d s = _mm256_xor_pd(_mm256_add_pd(vpi, pj), sign);  // -(p_i + p_j)
-        __m256d tx = _mm256_mul_pd(s, _mm256_mul_pd(gf, rx));
-        __m256d ty = _mm256_mul_pd(s, _mm256_mul_pd(gf, ry));
-        __m256d tz = _mm256_mul_pd(s, _mm256_mul_pd(gf, rz));
+        const __m256d q = _mm256_and_pd(qj, inside);
+        const __m256d g = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(vpi, q), _mm256_and_pd(pqj, inside)), gf);
+        __m256d tx = _mm256_mul_pd(g, rx), ty = _mm256_mul_pd(g, ry), tz = _mm256_mul_pd(g, rz);
         if (viscous) {
-          const __m256d lap = _mm256_mul_pd(vmu, _mm256_mul_pd(vlc, d));
-          tx = _mm256_add_pd(tx, _mm256_mul_pd(lap, _mm256_sub_pd(vx, vvxi)));
-          ty = _mm256_add_pd(ty, _mm256_mul_pd(lap, _mm256_sub_pd(vy, vvyi)));
-          tz = _mm256_add_pd(tz, _mm256_mul_pd(lap, _mm256_sub_pd(vz, vvzi)));
+          const __m256d v = _mm256_mul_pd(_mm256_mul_pd(vlc, d), q);
+          tx = _mm256_add_pd(tx, _mm256_mul_pd(v, _mm256_sub_pd(vx, vvxi)));
+          ty = _mm256_add_pd(ty, _mm256_mul_pd(v, _mm256_sub_pd(vy, vvyi)));
+          tz = _mm256_add_pd(tz, _mm256_mul_pd(v, _mm256_sub_pd(vz, vvzi)));
         }
-        ax = _mm256_add_pd(ax, _mm256_and_pd(_mm256_mul_pd(tx, qj), inside));
-        ay = _mm256_add_pd(ay, _mm256_and_pd(_mm256_mul_pd(ty, qj), inside));
-        az = _mm256_add_pd(az, _mm256_and_pd(_mm256_mul_pd(tz, qj), inside));
+        ax = _mm256_add_pd(ax, tx);
+        ay = _mm256_add_pd(ay, ty);
+        az = _mm256_add_pd(az, tz);
       };
       const std::uint32_t end = ends[i];
       Quad q;
       for (std::uint32_t k = offset[i]; k < end; k += 4) {
         q.at(index, k, end, i);
-        __m256d c[8];  // x, y, z, vx, vy, vz, pressure, mass / density of the four
+        __m256d c[8];  // x, y, z, vx, vy, vz, q, p q of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
                    _mm256_load_pd(&in[q.j[3]].x), c);
         transpose4(_mm256_load_pd(&in[q.j[0]].vy), _mm256_load_pd(&in[q.j[1]].vy), _mm256_load_pd(&in[q.j[2]].vy),
                    _mm256_load_pd(&in[q.j[3]].vy), c + 4);
-        // rij = (x_i - x_j) in metres and r = |rij|, as rij.norm() computes it (the scalar pass
-        // and the images below do the same). The padding lanes (i itself) give r = 0: no term.
-        const __m256d rx = _mm256_mul_pd(_mm256_sub_pd(vxi, c[0]), vscale);
-        const __m256d ry = _mm256_mul_pd(_mm256_sub_pd(vyi, c[1]), vscale);
-        const __m256d rz = _mm256_mul_pd(_mm256_sub_pd(vzi, c[2]), vscale);
-        const __m256d r =
-            _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz)));
-        add(rx, ry, rz, r, c[3], c[4], c[5], c[6], c[7], q.live);
+        add(_mm256_sub_pd(vxi, c[0]), _mm256_sub_pd(vyi, c[1]), _mm256_sub_pd(vzi, c[2]), c[3], c[4], c[5], c[6], c[7],
+            q.live);
         for (int w = 0; w < walls; ++w) {  // mirror images of the four across the walls near i
           const WallLanes& wl = wall_lanes[w];
           const __m256d dj = wl.distance(c[0], c[1], c[2]);
@@ -249,16 +251,13 @@ void System::uniform_fluid_forces() {
           if (_mm256_movemask_pd(keep) == 0) continue;
           // x_j - 2 d_j n; v_j - 2 ((v_j - v_wall).n) n (free slip).
           const __m256d t = _mm256_mul_pd(two, dj);
-          const __m256d rx = _mm256_mul_pd(_mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx))), vscale);
-          const __m256d ry = _mm256_mul_pd(_mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny))), vscale);
-          const __m256d rz = _mm256_mul_pd(_mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz))), vscale);
-          const __m256d r_image = _mm256_sqrt_pd(
-              _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz)));
           const __m256d dvx = _mm256_sub_pd(c[3], wl.vx), dvy = _mm256_sub_pd(c[4], wl.vy), dvz = _mm256_sub_pd(c[5], wl.vz);
           const __m256d u = _mm256_mul_pd(two, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dvx, wl.nx), _mm256_mul_pd(dvy, wl.ny)),
                                                             _mm256_mul_pd(dvz, wl.nz)));
-          add(rx, ry, rz, r_image, _mm256_sub_pd(c[3], _mm256_mul_pd(u, wl.nx)), _mm256_sub_pd(c[4], _mm256_mul_pd(u, wl.ny)),
-              _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep);
+          add(_mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx))),
+              _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny))),
+              _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz))), _mm256_sub_pd(c[3], _mm256_mul_pd(u, wl.nx)),
+              _mm256_sub_pd(c[4], _mm256_mul_pd(u, wl.ny)), _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep);
         }
       }
       Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));

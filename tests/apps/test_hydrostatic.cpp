@@ -98,24 +98,33 @@ TEST(Hydrostatic, KineticEnergyDecaysAndPressureSettlesToRhoGDepth) {
 }
 
 // The force sum in floats (solver.fluid_precision "single") stands the column as well: the
-// same bounds as in double.
+// same slope bound as in double, and every layer within 10% of rho g d but the top one
+// counted (1.4 h below the surface), within 15%. There the time mean depends on the packing
+// the column settles into: over six settlings that differ only in rounding (neighbour skins
+// 0.15 to 0.35 h, 2026-12-18) it read +7.2% to +12.8% in floats, +3.5% to +8.3% in double.
 TEST(Hydrostatic, SinglePrecisionForcesSettleToRhoGDepthToo) {
   const SettledColumn c = settle(true, true);
   EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
   ASSERT_GE(c.depth.size(), 20u);
-  for (std::size_t k = 0; k < c.depth.size(); ++k)
-    EXPECT_NEAR(c.pressure[k], kRho0 * kG * c.depth[k], 0.10 * kRho0 * kG * c.depth[k]) << "depth " << c.depth[k];
+  const Real top = *std::min_element(c.depth.begin(), c.depth.end());
+  for (std::size_t k = 0; k < c.depth.size(); ++k) {
+    const Real bound = c.depth[k] == top ? 0.15 : 0.10;
+    EXPECT_NEAR(c.pressure[k], kRho0 * kG * c.depth[k], bound * kRho0 * kG * c.depth[k]) << "depth " << c.depth[k];
+  }
   EXPECT_NEAR(c.slope, kRho0 * kG, 0.03 * kRho0 * kG);
 }
 
 // Without the renormalisation the discrete spiky-gradient sum, about 0.91 of the continuum
-// identity in the packing the column settles into, lifts the pressure's slope by about that
-// much: within 10% of rho g, but not pointwise near the surface (docs/validation.md).
-TEST(Hydrostatic, WithoutTheGradientCorrectionTheSlopeIsWithinTenPercent) {
+// identity in the packing the column settles into, lifts the pressure's slope by about
+// 1 / 0.91: +9.4% to +10.0% over six settlings that differ only in rounding (neighbour skins
+// 0.15 to 0.35 h, 2026-12-18), so between +5% and +12% here; not pointwise near the surface
+// (docs/validation.md).
+TEST(Hydrostatic, WithoutTheGradientCorrectionTheSlopeIsAboutTenPercentHigh) {
   const SettledColumn c = settle(false);
   EXPECT_LT(c.energy_last, 0.5 * c.energy_first);
   ASSERT_GE(c.depth.size(), 20u);
-  EXPECT_NEAR(c.slope, kRho0 * kG, 0.10 * kRho0 * kG);
+  EXPECT_GT(c.slope, 1.05 * kRho0 * kG);
+  EXPECT_LT(c.slope, 1.12 * kRho0 * kG);
 }
 
 // With a material outside pressure in the table, every fluid pass takes its scalar form (the
