@@ -162,10 +162,10 @@ void System::uniform_fluid_density() {
 // neighbours (and their mirror images) at a time (AVX2), with 1 / rho_i out of the sum:
 // a_i = 1/rho_i sum_j (m_j / rho_j) [-(p_i + p_j) grad W_spiky + mu lap W_visc (v_j - v_i)]
 // (Muller 2003 eqs. 10 and 14, without the 1/2 as in force_pass). The inputs are packed so
-// that a pair costs the fewest operations: positions in metres, q_j = m_j / rho_j and
-// p_j q_j, so the term is G rij + V (v_j - v_i) with G = -(p_i q_j + p_j q_j) grad W / rij and
-// V = mu lap W q_j. Lanes are summed in a fixed order: the result depends on the neighbour
-// order only, not on the threads.
+// that a pair costs few operations: positions in metres, q_j = m_j / rho_j and p_j q_j, so
+// the term is G rij + V (v_j - v_i) with G = (p_i q_j + p_j q_j) 3c (h - r)^2 / r (as grad
+// W_spiky = -3c (h - r)^2 / r rij) and V = mu lap W_visc q_j. Lanes are summed in a fixed
+// order: the result depends on the neighbour order only, not on the threads.
 void System::uniform_fluid_forces() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
@@ -213,8 +213,9 @@ void System::uniform_fluid_forces() {
       // SpikyKernel::gradient, and so is v_j - v_i.
       auto add = [&](__m256d rx, __m256d ry, __m256d rz, __m256d vx, __m256d vy, __m256d vz, __m256d qj,
                      __m256d pqj, __m256d keep) {
-        const __m256d r =
-            _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz)));
+        const __m256d r2 =
+            _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
+        const __m256d r = _mm256_sqrt_pd(r2);
         const __m256d inside = _mm256_and_pd(keep, _mm256_cmp_pd(r, vh, _CMP_LT_OQ));
         const __m256d positive = _mm256_cmp_pd(r, vzero, _CMP_GT_OQ);
         const __m256d d = _mm256_sub_pd(vh, r);
@@ -254,10 +255,11 @@ void System::uniform_fluid_forces() {
           const __m256d dvx = _mm256_sub_pd(c[3], wl.vx), dvy = _mm256_sub_pd(c[4], wl.vy), dvz = _mm256_sub_pd(c[5], wl.vz);
           const __m256d u = _mm256_mul_pd(two, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dvx, wl.nx), _mm256_mul_pd(dvy, wl.ny)),
                                                             _mm256_mul_pd(dvz, wl.nz)));
-          add(_mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx))),
-              _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny))),
-              _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz))), _mm256_sub_pd(c[3], _mm256_mul_pd(u, wl.nx)),
-              _mm256_sub_pd(c[4], _mm256_mul_pd(u, wl.ny)), _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep);
+          const __m256d rx = _mm256_sub_pd(vxi, _mm256_sub_pd(c[0], _mm256_mul_pd(t, wl.nx)));
+          const __m256d ry = _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny)));
+          const __m256d rz = _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz)));
+          add(rx, ry, rz, _mm256_sub_pd(c[3], _mm256_mul_pd(u, wl.nx)), _mm256_sub_pd(c[4], _mm256_mul_pd(u, wl.ny)),
+              _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep);
         }
       }
       Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
