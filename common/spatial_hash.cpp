@@ -26,6 +26,12 @@ constexpr double kMaxCellsPerAxis = double(1 << 20);
 constexpr double kMaxCells = double(1 << 28);
 }  // namespace
 
+double SpatialHash::cell_count(const Vec3& lo, const Vec3& hi, Real cell_size) {
+  double cells = 1;
+  for (int a = 0; a < 3; ++a) cells *= std::max(1.0, std::ceil((hi[a] - lo[a]) / (cell_size * (1 + kCellSlack))));
+  return cells;
+}
+
 void SpatialHash::configure(const Vec3& lo, const Vec3& hi, Real cell_size) {
   if (!lo.allFinite() || !hi.allFinite())
     throw std::invalid_argument("SpatialHash::configure: domain bounds must be finite");
@@ -173,8 +179,8 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
     throw std::invalid_argument("build_neighbour_list: the hash was built from another particle set");
   // Half the cell slack is accepted over cell_size, so a radius computed along another path
   // (and an ulp larger) is not refused; the lists stay exact (see kCellSlack).
-  if (!(radius <= hash.cell_size() * (1 + 0.5 * kCellSlack)))
-    throw std::invalid_argument("build_neighbour_list: radius larger than the hash cell size (or NaN)");
+  if (!(radius <= SpatialHash::kMaxReach * hash.cell_size() * (1 + 0.5 * kCellSlack)))
+    throw std::invalid_argument("build_neighbour_list: radius larger than twice the hash cell size (or NaN)");
   const Index n = static_cast<Index>(positions.size());
   const Real radius2 = radius * radius;
 
@@ -236,7 +242,7 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
       }
       const Index begin = chunk * kChunk, end = std::min<Index>(n, begin + kChunk);
       std::size_t used = 0;
-      std::array<std::array<int, 2>, 9> rows;
+      SpatialHash::CandidateRows rows;
       for (Index i = begin; i < end; ++i) {
         const Real xi = positions[i].x(), yi = positions[i].y(), zi = positions[i].z();
         const int row_count = hash.candidate_rows_within(positions[i], radius, rows);

@@ -27,6 +27,8 @@ class SpatialHash {
   // Throws std::invalid_argument for a non-finite box, hi < lo, cell_size <= 0, or a grid of
   // more than 2^28 cells (or 2^20 on an axis). Leaves an empty (queryable) hash until build().
   void configure(const Vec3& lo, const Vec3& hi, Real cell_size);
+  // The cells configure() would lay over [lo, hi] (valid bounds; not capped).
+  static double cell_count(const Vec3& lo, const Vec3& hi, Real cell_size);
 
   // Counting sort of all positions into cells.
   void build(const std::vector<Vec3>& positions);
@@ -76,40 +78,50 @@ class SpatialHash {
     return count;
   }
 
-  // As candidate_rows, less the cells that hold no particle closer to p than `radius`: a row
-  // whose cells' y-z slab is that far is left out, and so are its end cells where they are
-  // that far. A cell's box is its grid interval, unbounded on the grid's outer faces (the
-  // clamped particles), widened for rounding in the cell coordinates and the box's edges
-  // (prune_margin_). What is left out could not have passed a distance test against `radius`,
-  // and the rows kept are the same slots in the same order: lists built from them are those
-  // of candidate_rows. About a quarter of the candidates of 27 cells are left out at
-  // radius == cell_size (the corners and edges of the 3x3x3 block beyond the sphere).
-  int candidate_rows_within(const Vec3& p, Real radius, std::array<std::array<int, 2>, 9>& rows) const {
+  // The cells candidate_rows_within reaches on each side of p's cell: 1 where radius <= the
+  // cell size, 2 where it is at most twice that (a finer grid tests fewer candidates: the
+  // 5x5x5 cells of half the size hold (5/6)^3 = 58% of the 3x3x3 cells' volume).
+  static constexpr int kMaxReach = 2;
+  using CandidateRows = std::array<std::array<int, 2>, (2 * kMaxReach + 1) * (2 * kMaxReach + 1)>;
+  int reach_for(Real radius) const { return radius <= cell_width_ ? 1 : 2; }
+
+  // The rows of cells within reach_for(radius) of p's cell (z-major, then y; each row's cells
+  // contiguous in the sorted order) as [first, last) slot ranges, less the cells that hold no
+  // particle closer to p than `radius`: a row whose cells' y-z slab is that far is left out,
+  // and so are its end cells where they are that far. A cell's box is its grid interval,
+  // unbounded on the grid's outer faces (the clamped particles), widened for rounding in the
+  // cell coordinates and the box's edges (prune_margin_). What is left out could not have
+  // passed a distance test against `radius`, and the rows kept are the same slots in the same
+  // order: at reach 1 the lists built from them are those of candidate_rows. About a quarter
+  // of the candidates of 27 cells are left out at radius == cell_size (the corners and edges
+  // of the 3x3x3 block beyond the sphere). radius at most 2 cell widths (not checked here).
+  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows) const {
     const auto c = cell_coords(p);
     const Real radius2 = radius * radius;
-    // gap[a][d]: the distance along axis a from p to cell c[a] + d - 1 (d = 0, 1, 2).
-    std::array<std::array<Real, 3>, 3> gap;
+    const int reach = reach_for(radius);
+    // gap[a][d]: the squared distance along axis a from p to cell c[a] + d - reach.
+    std::array<std::array<Real, 2 * kMaxReach + 1>, 3> gap;
     for (int a = 0; a < 3; ++a)
-      for (int d = 0; d < 3; ++d) {
-        const int k = c[a] + d - 1;
+      for (int d = 0; d <= 2 * reach; ++d) {
+        const int k = c[a] + d - reach;
         const Real below = k > 0 ? lo_[a] + k * cell_width_ - prune_margin_[a] - p[a] : 0;
         const Real above = k < dims_[a] - 1 ? p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]) : 0;
         const Real g = std::max<Real>({0, below, above});
         gap[a][d] = g * g;
       }
-    const int z0 = std::max(c[2] - 1, 0), z1 = std::min(c[2] + 1, dims_[2] - 1);
-    const int y0 = std::max(c[1] - 1, 0), y1 = std::min(c[1] + 1, dims_[1] - 1);
-    const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, dims_[0] - 1);
+    const int z0 = std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, dims_[2] - 1);
+    const int y0 = std::max(c[1] - reach, 0), y1 = std::min(c[1] + reach, dims_[1] - 1);
+    const int x0 = std::max(c[0] - reach, 0), x1 = std::min(c[0] + reach, dims_[0] - 1);
     int count = 0;
     for (int z = z0; z <= z1; ++z)
       for (int y = y0; y <= y1; ++y) {
-        const Real yz = gap[1][y - c[1] + 1] + gap[2][z - c[2] + 1];
+        const Real yz = gap[1][y - c[1] + reach] + gap[2][z - c[2] + reach];
         if (!(yz < radius2)) continue;
         // Gaps along x grow away from p's cell, so the cells kept form one run.
         int first = x0, last = x1;
-        while (first < last && !(yz + gap[0][first - c[0] + 1] < radius2)) ++first;
-        while (last > first && !(yz + gap[0][last - c[0] + 1] < radius2)) --last;
-        if (!(yz + gap[0][first - c[0] + 1] < radius2)) continue;
+        while (first < last && !(yz + gap[0][first - c[0] + reach] < radius2)) ++first;
+        while (last > first && !(yz + gap[0][last - c[0] + reach] < radius2)) --last;
+        if (!(yz + gap[0][first - c[0] + reach] < radius2)) continue;
         rows[count++] = {cell_start_[cell_index({first, y, z})], cell_start_[cell_index({last, y, z}) + 1]};
       }
     return count;
@@ -192,7 +204,7 @@ struct NeighbourList {
 // then concatenated in index order, so the result is the same whatever the thread count. j is a
 // neighbour of i when j != i and |x_i - x_j|^2 < radius^2 (strictly: coincident particles
 // are neighbours, those exactly `radius` apart are not). `hash` must have been built from
-// `positions`, and radius <= hash.cell_size() (up to 5e-9 relative over is accepted);
+// `positions`, and radius <= 2 hash.cell_size() (up to 5e-9 relative over is accepted);
 // otherwise std::invalid_argument. Reuses `out`'s storage.
 // With `distances` false, `out.distance` is left empty (rows of indices only); then
 // `staging`, when given, is storage the caller does not need until after the build (its

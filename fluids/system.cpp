@@ -32,7 +32,13 @@ System::System(SystemSetup setup)
   if (!scene_.handles.empty()) anchor_ = particles_.position;  // (only handles read anchors)
   const Real h_scene = scene_.solver.smoothing_radius / scene_.units.sim_scale;
   skin_lists_.configure(h_scene, kSkinFraction * h_scene);
-  hash_.configure(scene_.domain.min, scene_.domain.max, skin_lists_.candidate_radius());
+  // Cells of half the candidate radius, where that grid stays small (at most 8 cells a
+  // particle, or 2^20): a rebuild then tests the 5 x 5 x 5 cells around each particle, 58% of
+  // the volume of 3 x 3 x 3 cells of the whole radius (docs/performance.md).
+  const Real candidate_radius = skin_lists_.candidate_radius();
+  const double half_cells = SpatialHash::cell_count(scene_.domain.min, scene_.domain.max, candidate_radius / 2);
+  const bool half = half_cells <= std::max(8.0 * static_cast<double>(particles_.size()), double(1 << 20));
+  hash_.configure(scene_.domain.min, scene_.domain.max, half ? candidate_radius / 2 : candidate_radius);
 
   walls_.domain = scene_.domain;
   walls_.particle_radius = scene_.solver.particle_radius;

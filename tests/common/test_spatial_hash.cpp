@@ -177,6 +177,34 @@ TEST(SpatialHash, PairsAHairCloserThanTheCellSizeAreFound) {
   expect_matches_brute_force(lo, lo + Vec3::Constant(30 * cell), cell, cell, x);
 }
 
+// Cells of half the radius (the System's grid: SpatialHash::reach_for gives 2): the 5 x 5 x 5
+// cells around a particle hold every neighbour, in the documented order, inside and outside
+// the grid and for pairs a few ulps closer than the radius across a border.
+TEST(SpatialHash, HalfCellsReachTwoCellsAndMatchBruteForce) {
+  const Vec3 lo(0, 0, 0), hi(1, 0.6, 0.8);
+  expect_matches_brute_force(lo, hi, 0.05, 0.1, random_points(2500, lo, hi, 2));
+  expect_matches_brute_force(lo, hi, 0.05, 0.09, random_points(2500, lo, hi, 3));  // under two cells
+  auto outside = random_points(2500, Vec3::Constant(-0.15), Vec3::Constant(1.15), 4);
+  expect_matches_brute_force(Vec3::Zero(), Vec3::Ones(), 0.05, 0.1, outside);
+  // Pairs a few ulps closer than 2 cells, across borders.
+  const Real cell = 1.0 / 6.0;
+  const Vec3 origin(-0.7, 0.3, 0.01);
+  std::mt19937_64 rng(12);
+  std::uniform_int_distribution<int> k(1, 26);
+  std::uniform_int_distribution<int> ulps(1, 8);
+  std::vector<Vec3> x;
+  for (int pair = 0; pair < 3000; ++pair) {
+    Real a = origin[0] + k(rng) * cell;
+    for (int u = ulps(rng); u > 0; --u) a = std::nextafter(a, pair % 2 ? 1e9 : -1e9);
+    Real b = a + 2 * cell;
+    for (int u = ulps(rng); u > 0; --u) b = std::nextafter(b, -1e9);
+    const Real y = origin[1] + (pair % 30) * cell + 0.5 * cell, z = origin[2] + (pair / 30 % 30) * cell + 0.5 * cell;
+    x.push_back(Vec3(a, y, z));
+    x.push_back(Vec3(b, y, z));
+  }
+  expect_matches_brute_force(origin, origin + Vec3::Constant(30 * cell), cell, 2 * cell, x);
+}
+
 TEST(SpatialHash, ParticlesOutsideTheDomain) {
   const Vec3 lo(0, 0, 0), hi(1, 1, 1);
   // Near outside: up to one and a half cells beyond every face, so pairs straddle the border.
@@ -199,7 +227,8 @@ double pruned_fraction(const std::vector<Vec3>& x, const Vec3& lo, const Vec3& h
   hash.configure(lo, hi, cell);
   hash.build(x);
   const auto& order = hash.sorted_indices();
-  std::array<std::array<int, 2>, 9> all, pruned;
+  std::array<std::array<int, 2>, 9> all;
+  SpatialHash::CandidateRows pruned;
   std::size_t all_count = 0, pruned_count = 0;
   for (Index i = 0; i < static_cast<Index>(x.size()); i += 7) {
     const int n_all = hash.candidate_rows(x[i], all);
@@ -399,8 +428,8 @@ TEST(SpatialHash, NeighbourListRejectsMismatchedInput) {
   hash.configure(Vec3::Zero(), Vec3::Ones(), 0.1);
   hash.build(x);
   NeighbourList list;
-  EXPECT_THROW(build_neighbour_list(hash, x, 0.1000001, list), std::invalid_argument);  // radius > cell
-  EXPECT_NO_THROW(build_neighbour_list(hash, x, std::nextafter(0.1, 1.0), list));  // an ulp over is fine
+  EXPECT_THROW(build_neighbour_list(hash, x, 0.2000001, list), std::invalid_argument);  // radius > 2 cells
+  EXPECT_NO_THROW(build_neighbour_list(hash, x, std::nextafter(0.2, 1.0), list));  // an ulp over is fine
   EXPECT_EQ(list.offset.size(), x.size() + 1);
   const std::vector<Vec3> fewer(x.begin(), x.begin() + 50);
   EXPECT_THROW(build_neighbour_list(hash, fewer, 0.1, list), std::invalid_argument);
