@@ -1,5 +1,6 @@
 #include "fluids/system.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
