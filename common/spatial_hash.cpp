@@ -26,9 +26,16 @@ constexpr double kMaxCellsPerAxis = double(1 << 20);
 constexpr double kMaxCells = double(1 << 28);
 }  // namespace
 
+namespace {
+// The cells configure() lays along axis a: at least one.
+double cells_on_axis(const Vec3& lo, const Vec3& hi, Real cell_size, int a) {
+  return std::max(1.0, std::ceil((hi[a] - lo[a]) / (cell_size * (1 + kCellSlack))));
+}
+}  // namespace
+
 double SpatialHash::cell_count(const Vec3& lo, const Vec3& hi, Real cell_size) {
   double cells = 1;
-  for (int a = 0; a < 3; ++a) cells *= std::max(1.0, std::ceil((hi[a] - lo[a]) / (cell_size * (1 + kCellSlack))));
+  for (int a = 0; a < 3; ++a) cells *= cells_on_axis(lo, hi, cell_size, a);
   return cells;
 }
 
@@ -41,7 +48,7 @@ void SpatialHash::configure(const Vec3& lo, const Vec3& hi, Real cell_size) {
   double cells = 1;
   for (int a = 0; a < 3; ++a) {
     if (hi[a] < lo[a]) throw std::invalid_argument("SpatialHash::configure: hi < lo");
-    const double n = std::max(1.0, std::ceil((hi[a] - lo[a]) / (cell_size * (1 + kCellSlack))));
+    const double n = cells_on_axis(lo, hi, cell_size, a);
     cells *= n;
     if (cells > kMaxCells || n > kMaxCellsPerAxis)
       throw std::invalid_argument(

@@ -156,25 +156,31 @@ TEST(SpatialHash, ParticlesOnCellBordersAndCoincident) {
   EXPECT_EQ(list.distance[list.offset[0]], 0.0);
 }
 
-TEST(SpatialHash, PairsAHairCloserThanTheCellSizeAreFound) {
-  // Pairs across a border, a few ulps closer than cell size = radius: rounding in the cell
-  // coordinates must not put them two cells apart (it did, for ~1% of them, without slack).
-  const Real cell = 1.0 / 3.0;
-  const Vec3 lo(-0.7, 0.3, 0.01);
+// Pairs along x across cell borders, `cells_apart` cells minus a few ulps apart, in a grid of
+// 30 cells from lo (the y and z of each pair at a cell centre).
+std::vector<Vec3> pairs_a_few_ulps_under(const Vec3& lo, Real cell, int cells_apart) {
   std::mt19937_64 rng(12);
-  std::uniform_int_distribution<int> k(1, 28);
+  std::uniform_int_distribution<int> k(1, 30 - 2 * cells_apart);
   std::uniform_int_distribution<int> ulps(1, 8);
   std::vector<Vec3> x;
   for (int pair = 0; pair < 3000; ++pair) {
     Real a = lo[0] + k(rng) * cell;
     for (int u = ulps(rng); u > 0; --u) a = std::nextafter(a, pair % 2 ? 1e9 : -1e9);
-    Real b = a + cell;
+    Real b = a + cells_apart * cell;
     for (int u = ulps(rng); u > 0; --u) b = std::nextafter(b, -1e9);
     const Real y = lo[1] + (pair % 30) * cell + 0.5 * cell, z = lo[2] + (pair / 30 % 30) * cell + 0.5 * cell;
     x.push_back(Vec3(a, y, z));
     x.push_back(Vec3(b, y, z));
   }
-  expect_matches_brute_force(lo, lo + Vec3::Constant(30 * cell), cell, cell, x);
+  return x;
+}
+
+TEST(SpatialHash, PairsAHairCloserThanTheCellSizeAreFound) {
+  // Pairs across a border, a few ulps closer than cell size = radius: rounding in the cell
+  // coordinates must not put them two cells apart (it did, for ~1% of them, without slack).
+  const Real cell = 1.0 / 3.0;
+  const Vec3 lo(-0.7, 0.3, 0.01);
+  expect_matches_brute_force(lo, lo + Vec3::Constant(30 * cell), cell, cell, pairs_a_few_ulps_under(lo, cell, 1));
 }
 
 // Cells of half the radius (the System's grid: SpatialHash::reach_for gives 2): the 5 x 5 x 5
@@ -186,23 +192,10 @@ TEST(SpatialHash, HalfCellsReachTwoCellsAndMatchBruteForce) {
   expect_matches_brute_force(lo, hi, 0.05, 0.09, random_points(2500, lo, hi, 3));  // under two cells
   auto outside = random_points(2500, Vec3::Constant(-0.15), Vec3::Constant(1.15), 4);
   expect_matches_brute_force(Vec3::Zero(), Vec3::Ones(), 0.05, 0.1, outside);
-  // Pairs a few ulps closer than 2 cells, across borders.
   const Real cell = 1.0 / 6.0;
   const Vec3 origin(-0.7, 0.3, 0.01);
-  std::mt19937_64 rng(12);
-  std::uniform_int_distribution<int> k(1, 26);
-  std::uniform_int_distribution<int> ulps(1, 8);
-  std::vector<Vec3> x;
-  for (int pair = 0; pair < 3000; ++pair) {
-    Real a = origin[0] + k(rng) * cell;
-    for (int u = ulps(rng); u > 0; --u) a = std::nextafter(a, pair % 2 ? 1e9 : -1e9);
-    Real b = a + 2 * cell;
-    for (int u = ulps(rng); u > 0; --u) b = std::nextafter(b, -1e9);
-    const Real y = origin[1] + (pair % 30) * cell + 0.5 * cell, z = origin[2] + (pair / 30 % 30) * cell + 0.5 * cell;
-    x.push_back(Vec3(a, y, z));
-    x.push_back(Vec3(b, y, z));
-  }
-  expect_matches_brute_force(origin, origin + Vec3::Constant(30 * cell), cell, 2 * cell, x);
+  expect_matches_brute_force(origin, origin + Vec3::Constant(30 * cell), cell, 2 * cell,
+                             pairs_a_few_ulps_under(origin, cell, 2));
 }
 
 TEST(SpatialHash, ParticlesOutsideTheDomain) {
