@@ -613,35 +613,107 @@ void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
   }
 }
 
+#if defined(__AVX2__)
+namespace {
+// The sums of v[0 .. 4), one per lane, each in the order of Eigen's sum over a Vec4,
+// (v0 + v2) + (v1 + v3), so that both paths give the same bits.
+inline __m256d horizontal_sums(const __m256d* v) {
+  const __m256d ac = _mm256_add_pd(_mm256_permute2f128_pd(v[0], v[2], 0x20), _mm256_permute2f128_pd(v[0], v[2], 0x31));
+  const __m256d bd = _mm256_add_pd(_mm256_permute2f128_pd(v[1], v[3], 0x20), _mm256_permute2f128_pd(v[1], v[3], 0x31));
+  return _mm256_hadd_pd(ac, bd);  // (a0 + a2) + (a1 + a3), (b..), (c..), (d..)
+}
+inline __m256d lane_broadcast(__m256d v, int l) {
+  switch (l) {
+    case 0: return _mm256_permute4x64_pd(v, 0x00);
+    case 1: return _mm256_permute4x64_pd(v, 0x55);
+    case 2: return _mm256_permute4x64_pd(v, 0xaa);
+    default: return _mm256_permute4x64_pd(v, 0xff);
+  }
+}
+// m X = (m_0 X_0 + m_1 X_1) + m_2 X_2 for m's padded columns m[0 .. 12) + n's.
+inline __m256d summed_times(const Real* m, const Real* n, __m256d X) {
+  const __m256d c0 = _mm256_add_pd(_mm256_load_pd(m), _mm256_load_pd(n));
+  const __m256d c1 = _mm256_add_pd(_mm256_load_pd(m + 4), _mm256_load_pd(n + 4));
+  const __m256d c2 = _mm256_add_pd(_mm256_load_pd(m + 8), _mm256_load_pd(n + 8));
+  const __m256d sum = _mm256_add_pd(_mm256_mul_pd(c0, lane_broadcast(X, 0)), _mm256_mul_pd(c1, lane_broadcast(X, 1)));
+  return _mm256_add_pd(sum, _mm256_mul_pd(c2, lane_broadcast(X, 2)));
+}
+}  // namespace
+
+// pair_force of pairs k0 .. k0 + 3, the same operations in the same order, in registers:
+// each result stored once (through Eigen it went out by way of the stack, a store and two
+// reloads per pair), and the two sums over a vector (|x|^2 and error . x) and the division
+// taken for the four pairs at once (one pair at a time, the hourglass term's chain of
+// dependent operations left it waiting on the divider).
+template <bool kHourglass>
+inline void ElasticSolid::four_pair_forces(Index k0, Vec4* out) const {
+  __m256d force[4], x[4], squares[4], products[4];
+  for (int l = 0; l < 4; ++l) {
+    const Index k = k0 + l, a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
+    const SlotKinematics &ka = kinematics_[a], &kb = kinematics_[b];
+    const SlotForceTerms &fa = force_terms_[a], &fb = force_terms_[b];
+    const __m256d X = _mm256_sub_pd(_mm256_load_pd(kb.X.data()), _mm256_load_pd(ka.X.data()));
+    force[l] = _mm256_mul_pd(_mm256_set1_pd(-pair_dw_[k]), summed_times(fa.Q.data(), fb.Q.data(), X));
+    if constexpr (kHourglass) {
+      x[l] = _mm256_sub_pd(_mm256_load_pd(kb.x.data()), _mm256_load_pd(ka.x.data()));
+      const __m256d v = _mm256_sub_pd(_mm256_load_pd(kb.v.data()), _mm256_load_pd(ka.v.data()));
+      __m256d error = summed_times(fa.P.data(), fb.P.data(), X);
+      error = _mm256_sub_pd(error, _mm256_mul_pd(_mm256_set1_pd(fa.stiffness + fb.stiffness), x[l]));
+      error = _mm256_sub_pd(error, _mm256_mul_pd(_mm256_set1_pd(fa.damping + fb.damping), v));
+      squares[l] = _mm256_mul_pd(x[l], x[l]);
+      products[l] = _mm256_mul_pd(error, x[l]);
+    }
+  }
+  if constexpr (kHourglass) {
+    const __m256d length2 = horizontal_sums(squares);
+    const __m256d half_weight = _mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_loadu_pd(&pair_hourglass_[k0]));
+    const __m256d spring = _mm256_div_pd(_mm256_mul_pd(half_weight, horizontal_sums(products)), length2);
+    // |x|^2 = 0 (or not finite): no spring, as pair_force leaves it.
+    const __m256d stretched = _mm256_cmp_pd(length2, _mm256_setzero_pd(), _CMP_GT_OQ);
+    for (int l = 0; l < 4; ++l) {
+      const __m256d sprung = _mm256_sub_pd(force[l], _mm256_mul_pd(lane_broadcast(spring, l), x[l]));
+      force[l] = _mm256_blendv_pd(force[l], sprung, lane_broadcast(stretched, l));
+    }
+  }
+  for (int l = 0; l < 4; ++l) _mm256_store_pd(out[l].data(), force[l]);
+}
+
+#endif
+
 // The force of pair k = (a, b) on its first end a per unit of V_a V_b (the second end takes
-// its negative), from this step's stress terms and predictors.
-inline Vec4 ElasticSolid::pair_force(Index k) const {
-  if (visibility_[k] >= 1) return Vec4::Zero();  // torn: in neither end's list
+// its negative), from this step's stress terms and predictors, written to out: the pairs
+// past the last block of four (four_pair_forces), and every pair without AVX2.
+//
+// f_a = -V_a sum_b V_b (W'/r) (Q_a + Q_b) X_ba, Q = R sigma L: minus the gradient of
+// sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered over
+// the symmetric pairs; the pair's two terms are exact negatives of each other.
+//
+// Then Ganzenmuller 2015 eq. 19: the error of predicting x_ba from each end's deformation
+// gradient, along the pair, pushed back by a spring scaled like E. Its rate (the same
+// prediction for velocities) is damped with the material's damping time, so hourglass modes,
+// which have no strain rate, are damped too. With P = F + t_d R grad v and k = hourglass E,
+// the spring is the sum over both ends of k (P X_ba - x_ba - t_d v_ba) . d along
+// d = x_ba / |x_ba|: one dot with x_ba over |x_ba|^2 once the ends' errors are summed, their k
+// already in the stored k P.
+//
+// A torn pair is in neither end's list, so its entry is never read: it is computed like the
+// others rather than tested for.
+inline void ElasticSolid::pair_force(Index k, Vec4& out) const {
   const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
   const SlotKinematics &ka = kinematics_[a], &kb = kinematics_[b];
   const SlotForceTerms &fa = force_terms_[a], &fb = force_terms_[b];
   const Vec4 X = kb.X - ka.X;
-  // f_a = -V_a sum_b V_b (W'/r) (Q_a + Q_b) X_ba, Q = R sigma L: minus the gradient of
-  // sum_k V_k eps_k : sigma_k / 2 with the rotations held (Becker eqs. 10-11), gathered
-  // over the symmetric pairs; the pair's two terms are exact negatives of each other.
   const Mat43 Q = fa.Q + fb.Q;
-  Vec4 force = -pair_dw_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
-  if (!any_hourglass_) return force;
-  // Ganzenmuller 2015 eq. 19: the error of predicting x_ba from each end's deformation
-  // gradient, along the pair, pushed back by a spring scaled like E. Its rate (the same
-  // prediction for velocities) is damped with the material's damping time, so hourglass
-  // modes, which have no strain rate, are damped too. With P = F + t_d R grad v and
-  // k = hourglass E, the spring is the sum over both ends of k (P X_ba - x_ba - t_d v_ba) . d
-  // along d = x_ba / |x_ba|: one dot with x_ba over |x_ba|^2 once the ends' errors are
-  // summed, their k already in the stored k P.
+  out = -pair_dw_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
+  if (!any_hourglass_) return;
   const Vec4 x = kb.x - ka.x;
   const Real length2 = x.squaredNorm();
-  if (!(length2 > 0)) return force;
+  if (!(length2 > 0)) return;
   const Vec4 v = kb.v - ka.v;
   const Mat43 P = fa.P + fb.P;
   const Vec4 error = P.col(0) * X[0] + P.col(1) * X[1] + P.col(2) * X[2] - (fa.stiffness + fb.stiffness) * x -
                      (fa.damping + fb.damping) * v;
-  return force - (0.5 * pair_hourglass_[k] * error.dot(x) / length2) * x;
+  out -= (0.5 * pair_hourglass_[k] * error.dot(x) / length2) * x;
 }
 
 void ElasticSolid::accumulate_forces(System& system) {
@@ -653,8 +725,21 @@ void ElasticSolid::accumulate_forces(System& system) {
   // at any thread count): half the work of forming every pair's terms from both ends.
 #pragma omp parallel
   {
+#if defined(__AVX2__)
+    // Blocks of four pairs, the last few one by one (the same bits either way: the
+    // golden records of the elastic scenes hold).
+    const Index blocks = pairs / 4;
 #pragma omp for schedule(static)
-    for (Index k = 0; k < pairs; ++k) pair_force_[k] = pair_force(k);
+    for (Index q = 0; q < blocks; ++q) {
+      if (any_hourglass_) four_pair_forces<true>(4 * q, &pair_force_[4 * q]);
+      else four_pair_forces<false>(4 * q, &pair_force_[4 * q]);
+    }
+#pragma omp for schedule(static)
+    for (Index k = 4 * blocks; k < pairs; ++k) pair_force(k, pair_force_[k]);
+#else
+#pragma omp for schedule(static)
+    for (Index k = 0; k < pairs; ++k) pair_force(k, pair_force_[k]);
+#endif
 #pragma omp for schedule(static)  // the slots update_state gave this thread
     for (Index s = 0; s < n; ++s) {
       Vec4 force = Vec4::Zero();

@@ -168,7 +168,12 @@ class ElasticSolid : public Extension {
   GroupState<T> evaluate(const SlotGroup& group, const std::vector<SlotKinematics>& kin) const;
   template <class T>
   void store(const SlotGroup& group, const GroupState<T>& st);  // into the state arrays
-  [[gnu::always_inline]] Vec4 pair_force(Index k) const;
+  // The force of pair k per unit of V_a V_b on its first end a, into out.
+  [[gnu::always_inline]] void pair_force(Index k, Vec4& out) const;
+#if defined(__AVX2__)
+  template <bool kHourglass>
+  [[gnu::always_inline]] void four_pair_forces(Index k0, Vec4* out) const;  // pairs k0 .. k0 + 3
+#endif
   void compute_kernel_data();
   void compute_pair_kernel_data(std::size_t k);
   void compute_corrections();
