@@ -127,9 +127,11 @@ RotationSteps<T> newton_rotation(const M3<T>& A, const M3<T>& guess_T, int max_i
     const T c22 = minor2;
     const M newton = ((H(0, 0) > 0) & (minor2 > 0)) & (det > 0);
     const T ascent = lanes::abs(trace(Mx)) + 1e-12 * scale;
-    const T w[3] = {select(newton, ((c00 * g[0] + c01 * g[1]) + c02 * g[2]) / det, g[0] / ascent),
-                    select(newton, ((c01 * g[0] + c11 * g[1]) + c12 * g[2]) / det, g[1] / ascent),
-                    select(newton, ((c02 * g[0] + c12 * g[1]) + c22 * g[2]) / det, g[2] / ascent)};
+    // The Newton step adj(H) g / det(H), else g / ascent: one division per component for both.
+    const T divisor = select(newton, det, ascent);
+    const T w[3] = {select(newton, (c00 * g[0] + c01 * g[1]) + c02 * g[2], g[0]) / divisor,
+                    select(newton, (c01 * g[0] + c11 * g[1]) + c12 * g[2], g[1]) / divisor,
+                    select(newton, (c02 * g[0] + c12 * g[1]) + c22 * g[2], g[2]) / divisor};
     T angle = lanes::sqrt((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
     out.iterations = select(active, T(it + 1), out.iterations);
     active = active & lanes::is_finite(angle);  // a lane that blew up stops where it was

@@ -337,8 +337,15 @@ Real ElasticSolid::present_elastic_energy(const System& system) const {
     lanes::store(st.state.energy, lane_energy);
     for (int l = 0; l < group.count; ++l) energy[group.slot[l]] = lane_energy[l];
   }
-  Real sum = 0;  // serial, in slot order
-  for (Real e : energy) sum += e;
+  return sum_in_particle_order(energy);
+}
+
+// Serial, in particle order (as the system's statistics sum): the same bits at any thread
+// count, and whatever order the slots have.
+Real ElasticSolid::sum_in_particle_order(const std::vector<Real>& per_slot) const {
+  Real sum = 0;
+  for (Index s : slot_of_)
+    if (s >= 0) sum += per_slot[s];
   return sum;
 }
 
@@ -409,9 +416,7 @@ void ElasticSolid::update_state(System& system) {
     }
   }
   svd_fallbacks_ += fallbacks;
-  Real power = 0;  // serial, in slot order: the same bits at any thread count
-  for (Index s = 0; s < n; ++s) power += damping_power_[s];
-  dissipated_ += power * system.dt();
+  dissipated_ += sum_in_particle_order(damping_power_) * system.dt();
 }
 
 std::vector<Index> ElasticSolid::overstretched_pairs() const {
@@ -565,7 +570,7 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
     touched_slots.push_back(pairs_.pairs[k].b);
   }
   if (!dropped.empty()) {
-    // A dropped pair keeps its id and its entry (visibility 1 marks it gone) until the next
+    // A dropped pair keeps its id and its entry (visibility 1 marks it gone) until a
     // renumbering compacts the pair arrays; only the per-slot lists lose it now, which keeps
     // every slot's summation order and saves moving every pair's data each step.
     for (const DroppedPair& d : dropped) {
@@ -750,16 +755,32 @@ void ElasticSolid::accumulate_forces(System& system) {
   }
 }
 
+// Slots keep their order (that of their particles when the solid was made): the reference
+// neighbourhoods never change, so that order keeps its locality whatever the system's
+// renumbering does to the particles'. A renumbering that keeps every slot's particle (the
+// spatial sort) then only remaps slots to particles: renumbering the slots' arrays, pairs and
+// lists to follow it took about 9.5 ms each time at 2 threads in the 24k tear (most of it in
+// first touches of freshly allocated arrays). The arrays are compacted only when particles go
+// or when more than a sixteenth of the pairs are torn.
 void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) {
   const Index n = static_cast<Index>(particle_.size());
-  // Surviving slots, in their particles' new order.
+  auto new_particle = [&](Index s) {
+    return particle_[s] < static_cast<Index>(old_to_new.size()) ? old_to_new[particle_[s]] : -1;
+  };
+  bool removed = false;
+  for (Index s = 0; s < n && !removed; ++s) removed = new_particle(s) < 0;
+  if (!removed && dead_pairs_ * 16 <= static_cast<long>(pairs_.pairs.size())) {
+    for (Index s = 0; s < n; ++s) particle_[s] = new_particle(s);
+    slot_of_.assign(new_size, -1);
+    for (Index s = 0; s < n; ++s) slot_of_[particle_[s]] = s;
+    return;
+  }
+  // Surviving slots, in their order.
   std::vector<std::pair<Index, Index>> kept;  // (new particle, old slot)
   for (Index s = 0; s < n; ++s) {
-    const Index np = particle_[s] < static_cast<Index>(old_to_new.size()) ? old_to_new[particle_[s]] : -1;
+    const Index np = new_particle(s);
     if (np >= 0) kept.emplace_back(np, s);
   }
-  std::sort(kept.begin(), kept.end());
-  const bool removed = static_cast<Index>(kept.size()) != n;
   std::vector<Index> new_slot(n, -1);
   for (std::size_t k = 0; k < kept.size(); ++k) new_slot[kept[k].second] = static_cast<Index>(k);
 

@@ -65,7 +65,7 @@ class ElasticSolid : public Extension {
   void save_state(StateWriter& out) const override { fields(out, *this); }
   void load_state(StateReader& in) override;
 
-  // --- state, per elastic slot (slots follow particle order) ---
+  // --- state, per elastic slot (in the order of their particles when the solid was made) ---
   std::size_t slots() const { return particle_.size(); }
   Index particle(Index slot) const { return particle_[slot]; }
   Index slot_of(Index particle) const { return slot_of_[particle]; }  // -1: not elastic
@@ -105,7 +105,8 @@ class ElasticSolid : public Extension {
   int reference_pair_count(Index slot) const { return reference_pair_count_[slot]; }
   long broken_pairs() const { return broken_pairs_; }  // pairs dropped so far
   // Pairs still joining their ends. A dropped pair keeps its id (visibility 1, in no slot's
-  // list) until the next renumbering of the particles compacts the pair arrays.
+  // list) until a renumbering of the particles compacts the pair arrays (one that removes
+  // particles, or that finds more than a sixteenth of the pairs dropped).
   long live_pairs() const { return static_cast<long>(pairs_.pairs.size()) - dead_pairs_; }
   bool pair_alive(Index pair) const { return visibility_[pair] < 1; }
   // Pairs stretched past `length` kernel supports (the smaller of their two ends') are
@@ -127,8 +128,8 @@ class ElasticSolid : public Extension {
   // Raises the visibility of pairs by the given amounts (in the order given, capped at 1),
   // then drops every pair that reached 1 and every pair listed in `drop`. The kernel data of
   // the pairs involved, the corrections of their ends and those ends' stress (what this
-  // step's forces read) are recomputed. Pair ids stay as they are until the next
-  // renumbering of the particles. Returns the pairs dropped (ascending ids).
+  // step's forces read) are recomputed. Pair ids stay as they are until a renumbering of
+  // the particles compacts the pair arrays. Returns the pairs dropped (ascending ids).
   struct DroppedPair {
     Index id, a, b;  // pair id; its slots
   };
@@ -184,6 +185,7 @@ class ElasticSolid : public Extension {
   // Stress and what the force sweep reads of slot s, from this step's positions.
   void refresh_slot(Index s);
   const ElasticParams& params_of(Index slot) const { return *params_[material_[slot]]; }
+  Real sum_in_particle_order(const std::vector<Real>& per_slot) const;
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
     a(s.pairs_), a(s.pair_w_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
