@@ -14,6 +14,9 @@
 #include <algorithm>
 #include <array>
 #include <vector>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "common/memory_usage.h"
 #include "common/types.h"
@@ -99,30 +102,47 @@ class SpatialHash {
     const auto c = cell_coords(p);
     const Real radius2 = radius * radius;
     const int reach = reach_for(radius);
-    // gap[a][d]: the squared distance along axis a from p to cell c[a] + d - reach.
-    std::array<std::array<Real, 2 * kMaxReach + 1>, 3> gap;
+    // gap[a][d]: the squared distance along axis a from p to cell c[a] + d - kMaxReach: 0
+    // for p's own cell, growing away from it, and infinite for a cell past the grid or out
+    // of reach (which therefore never passes the tests below).
+    constexpr int kSpan = 2 * kMaxReach + 1;
+    std::array<std::array<Real, kSpan>, 3> gap;
     for (int a = 0; a < 3; ++a)
-      for (int d = 0; d <= 2 * reach; ++d) {
-        const int k = c[a] + d - reach;
+      for (int d = 0; d < kSpan; ++d) {
+        const int k = c[a] + d - kMaxReach;
         const Real below = k > 0 ? lo_[a] + k * cell_width_ - prune_margin_[a] - p[a] : 0;
         const Real above = k < dims_[a] - 1 ? p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]) : 0;
         const Real g = std::max<Real>({0, below, above});
-        gap[a][d] = g * g;
+        const bool exists = k >= 0 && k < dims_[a] && std::abs(d - kMaxReach) <= reach;
+        gap[a][d] = exists ? g * g : std::numeric_limits<Real>::infinity();
       }
     const int z0 = std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, dims_[2] - 1);
     const int y0 = std::max(c[1] - reach, 0), y1 = std::min(c[1] + reach, dims_[1] - 1);
-    const int x0 = std::max(c[0] - reach, 0), x1 = std::min(c[0] + reach, dims_[0] - 1);
+    // Along x the cells kept form one run around c[0] (its own cell has no gap): its ends
+    // move in past each cell too far, counted without branches (the loops that walked them
+    // in mispredicted: this function took 44% of the 16k dam break's rebuild, now 34%).
+#if defined(__AVX2__)
+    const __m256d far_x = _mm256_setr_pd(gap[0][0], gap[0][1], gap[0][3], gap[0][4]);
+    const __m256d reach2 = _mm256_set1_pd(radius2);
+#else
+    const Real g0 = gap[0][0], g1 = gap[0][1], g3 = gap[0][3], g4 = gap[0][4];
+#endif
     int count = 0;
     for (int z = z0; z <= z1; ++z)
       for (int y = y0; y <= y1; ++y) {
-        const Real yz = gap[1][y - c[1] + reach] + gap[2][z - c[2] + reach];
-        if (!(yz < radius2)) continue;
-        // Gaps along x grow away from p's cell, so the cells kept form one run.
-        int first = x0, last = x1;
-        while (first < last && !(yz + gap[0][first - c[0] + reach] < radius2)) ++first;
-        while (last > first && !(yz + gap[0][last - c[0] + reach] < radius2)) --last;
-        if (!(yz + gap[0][first - c[0] + reach] < radius2)) continue;
-        rows[count++] = {cell_start_[cell_index({first, y, z})], cell_start_[cell_index({last, y, z}) + 1]};
+        const Real yz = gap[1][y - c[1] + kMaxReach] + gap[2][z - c[2] + kMaxReach];
+#if defined(__AVX2__)
+        // Lanes 0 and 1: cells c[0] - 2 and - 1 too far; lanes 2 and 3: c[0] + 1 and + 2.
+        const int too_far =
+            _mm256_movemask_pd(_mm256_cmp_pd(_mm256_add_pd(_mm256_set1_pd(yz), far_x), reach2, _CMP_NLT_UQ));
+        const int first = c[0] - kMaxReach + __builtin_popcount(too_far & 3);
+        const int last = c[0] + kMaxReach - __builtin_popcount(too_far & 12);
+#else
+        const int first = c[0] - kMaxReach + !(yz + g0 < radius2) + !(yz + g1 < radius2);
+        const int last = c[0] + kMaxReach - !(yz + g4 < radius2) - !(yz + g3 < radius2);
+#endif
+        const int row = (z * dims_[1] + y) * dims_[0];
+        if (yz < radius2) rows[count++] = {cell_start_[row + first], cell_start_[row + last + 1]};
       }
     return count;
   }
