@@ -102,17 +102,19 @@ class SpatialHash {
     const auto c = cell_coords(p);
     const Real radius2 = radius * radius;
     const int reach = reach_for(radius);
-    // gap[a][d]: the squared distance along axis a from p to cell c[a] + d - kMaxReach: 0
-    // for p's own cell, growing away from it, and infinite for a cell past the grid or out
-    // of reach (which therefore never passes the tests below).
+    // gap[a][d]: the squared distance along axis a from p to cell k = c[a] + d - kMaxReach
+    // (from above to its upper face for k < c[a], from below to its lower face for k >
+    // c[a]; so a grid's outer face, which no cell beyond it has, is never measured): 0 for
+    // p's own cell, growing away from it, and infinite for a cell past the grid or out of
+    // reach (which therefore never passes the tests below).
     constexpr int kSpan = 2 * kMaxReach + 1;
     std::array<std::array<Real, kSpan>, 3> gap;
     for (int a = 0; a < 3; ++a)
       for (int d = 0; d < kSpan; ++d) {
         const int k = c[a] + d - kMaxReach;
-        const Real below = k > 0 ? lo_[a] + k * cell_width_ - prune_margin_[a] - p[a] : 0;
-        const Real above = k < dims_[a] - 1 ? p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]) : 0;
-        const Real g = std::max<Real>({0, below, above});
+        Real g = 0;
+        if (d < kMaxReach) g = std::max<Real>(0, p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]));
+        if (d > kMaxReach) g = std::max<Real>(0, lo_[a] + k * cell_width_ - prune_margin_[a] - p[a]);
         const bool exists = k >= 0 && k < dims_[a] && std::abs(d - kMaxReach) <= reach;
         gap[a][d] = exists ? g * g : std::numeric_limits<Real>::infinity();
       }
