@@ -13,6 +13,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
+#include <limits>
 #include <vector>
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -123,6 +125,7 @@ class SpatialHash {
     // Along x the cells kept form one run around c[0] (its own cell has no gap): its ends
     // move in past each cell too far, counted without branches (the loops that walked them
     // in mispredicted: this function took 44% of the 16k dam break's rebuild, now 34%).
+    static_assert(kMaxReach == 2, "the x-ends below test the two cells on each side of c[0]");
 #if defined(__AVX2__)
     const __m256d far_x = _mm256_setr_pd(gap[0][0], gap[0][1], gap[0][3], gap[0][4]);
     const __m256d reach2 = _mm256_set1_pd(radius2);
