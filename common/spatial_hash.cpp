@@ -24,9 +24,7 @@ constexpr double kMaxCellsPerAxis = double(1 << 20);
 // Bound on the cell count: keeps cell indices in int and the cell table under ~1 GiB, and
 // turns a far too small cell size into an error instead of an enormous allocation.
 constexpr double kMaxCells = double(1 << 28);
-}  // namespace
 
-namespace {
 // The cells configure() lays along axis a: at least one.
 double cells_on_axis(const Vec3& lo, const Vec3& hi, Real cell_size, int a) {
   return std::max(1.0, std::ceil((hi[a] - lo[a]) / (cell_size * (1 + kCellSlack))));

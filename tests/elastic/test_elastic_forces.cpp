@@ -1,6 +1,7 @@
 // Becker 2009 corotated SPH: rigid motion gives no force, forces cancel in sum (momentum),
 // a uniform deformation gives Hooke's stress.
 #include <Eigen/Geometry>
+#include <map>
 #include <random>
 #include <set>
 
@@ -106,6 +107,50 @@ TEST(ElasticForces, SymmetricPairsAreTheUnionOfBothCappedDirections) {
   std::set<std::pair<Index, Index>> unique;
   for (const auto& pr : pairs.pairs) unique.insert({std::min(pr.a, pr.b), std::max(pr.a, pr.b)});
   EXPECT_EQ(unique.size(), pairs.pairs.size());
+}
+
+// The system's renumbering of the particles (its spatial sort) must move each particle's
+// elastic force with it, bit for bit: whether the solid only remaps its slots to the
+// particles (a few pairs torn) or compacts its pair arrays (more than a sixteenth torn).
+// Two copies of one deformed, partly torn block, one renumbered, each evaluated once (from
+// the same warm start of its rotations).
+TEST(ElasticForces, RenumberingTheParticlesMovesEachForceWithItsParticle) {
+  for (const int torn_every : {40, 8}) {  // 1 in 40 pairs torn: remapped; 1 in 8: compacted
+    auto deformed_and_torn = [&] {
+      auto system = make_system(block_scene(7, 5, 4));
+      ParticleSet& p = system->particles();
+      std::mt19937 rng(5);
+      std::uniform_real_distribution<Real> u(-0.002, 0.002);
+      for (auto& x : p.position) x += Vec3(u(rng), u(rng), u(rng));
+      for (auto& v : p.velocity_eval) v = Vec3(u(rng), u(rng), u(rng)) * 100;
+      ElasticSolid& solid = elastic_of(*system);
+      std::vector<Index> drop;
+      for (Index k = 0; k < static_cast<Index>(solid.pairs().pairs.size()); k += torn_every) drop.push_back(k);
+      solid.change_visibility({}, drop);
+      return system;
+    };
+    auto reference = deformed_and_torn(), renumbered = deformed_and_torn();
+    ParticleSet& p = renumbered->particles();
+    ElasticSolid& solid = elastic_of(*renumbered);
+    const Index n = static_cast<Index>(p.size());
+    std::vector<Index> new_to_old(n), old_to_new(n);
+    for (Index k = 0; k < n; ++k) new_to_old[k] = (11 * k + 3) % n;  // 11 and 140 are coprime
+    for (Index k = 0; k < n; ++k) old_to_new[new_to_old[k]] = k;
+    p.permute(new_to_old);
+    solid.on_particles_changed(old_to_new, p.size());
+    const bool compacted = solid.live_pairs() == static_cast<long>(solid.pairs().pairs.size());
+    EXPECT_EQ(compacted, torn_every == 8) << "1 in " << torn_every << " torn";
+
+    elastic_accelerations(*reference);
+    elastic_accelerations(*renumbered);
+    const ParticleSet& q = reference->particles();
+    std::map<ParticleId, Vec3> expected;
+    for (std::size_t i = 0; i < q.size(); ++i) expected[q.id[i]] = q.acceleration[i];
+    ASSERT_GT(largest_acceleration(*reference), 0);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(p.acceleration[i][c], expected.at(p.id[i])[c]) << "particle " << p.id[i] << ", 1 in " << torn_every;
+  }
 }
 
 TEST(ElasticForces, UniformDeformationGivesHookesStressInTheInterior) {
