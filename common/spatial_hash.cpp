@@ -177,8 +177,122 @@ std::size_t staging_request(std::size_t entries, Index n) {  // at least the chu
   return entries + entries / 16 + kChunkSlack * chunks;
 }
 
-void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
-                          NeighbourList& out, bool distances, std::vector<Index>* staging) {
+namespace {
+// How a build tests its candidates: exactly in double (with or without keeping the distances),
+// or in floats with a margin that keeps every pair the exact test keeps (candidate rows).
+enum class Scan { kExact, kExactWithDistances, kCandidates };
+
+// A row's slots past its end that a vector group may read (masked off): 8 floats.
+constexpr Index kPad = 8;
+
+// Exact scan of slots [s, last) for particle i at (xi, yi, zi): j kept when j != i and
+// ((dx^2 + dy^2) + dz^2) < radius2 in double, as Eigen's squaredNorm() sums it (the AVX2
+// path does the same operations four candidates at a time), so distances are exactly
+// |x_i - x_j|. Appends to index (and d2s, when given) from count; returns the new count.
+std::size_t scan_exact(const Real* gx, const Real* gy, const Real* gz, const Index* gorder, int s, int last, Index i,
+                       Real xi, Real yi, Real zi, Real radius2, Index* index, Real* d2s, std::size_t count) {
+#if defined(__AVX2__)
+  // The vector path runs to the row's end: its last group of four masks off the lanes past
+  // it (they read the next row's slots or the padding).
+  const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
+  const __m256d vr2 = _mm256_set1_pd(radius2);
+  const __m128i vi = _mm_set1_epi32(i);
+  for (; s < last; s += 4) {
+    const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(gx + s));
+    const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(gy + s));
+    const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(gz + s));
+    const __m256d d2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(gorder + s));
+    const int self = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(j4, vi)));
+    const int inside = last - s >= 4 ? 0xF : (1 << (last - s)) - 1;
+    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ)) & ~self & inside;
+    count = d2s ? neighbour_filter::left_pack(j4, d2, mask, index, d2s, count)
+                : neighbour_filter::left_pack_indices(j4, mask, index, count);
+  }
+#endif
+  for (; s < last; ++s) {
+    const Real dx = xi - gx[s], dy = yi - gy[s], dz = zi - gz[s];
+    const Real d2 = dx * dx + dy * dy + dz * dz;
+    const Index j = gorder[s];
+    index[count] = j;
+    if (d2s) d2s[count] = d2;
+    count += static_cast<std::size_t>((d2 < radius2) & (j != i));
+  }
+  return count;
+}
+
+#if defined(__AVX2__)
+// Left-packing permutations for an 8-lane mask: the lanes whose bit is set, in ascending
+// order, moved to the front.
+struct alignas(32) LeftPack8 : std::array<std::int32_t, 8> {};
+constexpr std::array<LeftPack8, 256> make_left_pack8() {
+  std::array<LeftPack8, 256> table{};
+  for (int m = 0; m < 256; ++m) {
+    int out = 0;
+    for (int lane = 0; lane < 8; ++lane)
+      if (m & (1 << lane)) table[m][out++] = lane;
+  }
+  return table;
+}
+alignas(32) constexpr std::array<LeftPack8, 256> kLeftPack8 = make_left_pack8();
+#endif
+
+// Candidate scan of slots [s, last) in floats, eight at a time: the positions are taken
+// relative to the grid's origin and rounded to floats, and j is kept when j != i and its
+// float distance is below `reach2` (candidate_reach2: the radius widened by a bound on the
+// rounding, so every pair the exact test keeps is kept). Same output as scan_exact's.
+std::size_t scan_candidates(const float* fx, const float* fy, const float* fz, const Index* gorder, int s, int last,
+                            Index i, float xi, float yi, float zi, float reach2, Index* index, std::size_t count) {
+#if defined(__AVX2__)
+  const __m256 vx = _mm256_set1_ps(xi), vy = _mm256_set1_ps(yi), vz = _mm256_set1_ps(zi);
+  const __m256 vr2 = _mm256_set1_ps(reach2);
+  const __m256i vi = _mm256_set1_epi32(i);
+  for (; s < last; s += 8) {
+    const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(fx + s));
+    const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(fy + s));
+    const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(fz + s));
+    const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+    const __m256i j8 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(gorder + s));
+    const int self = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(j8, vi)));
+    const int inside = last - s >= 8 ? 0xFF : (1 << (last - s)) - 1;
+    const int mask = _mm256_movemask_ps(_mm256_cmp_ps(d2, vr2, _CMP_LT_OQ)) & ~self & inside;
+    const __m256i pack = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack8[mask].data()));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(index + count), _mm256_permutevar8x32_epi32(j8, pack));
+    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+  }
+#endif
+  for (; s < last; ++s) {
+    const float dx = xi - fx[s], dy = yi - fy[s], dz = zi - fz[s];
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    const Index j = gorder[s];
+    index[count] = j;
+    count += static_cast<std::size_t>((d2 < reach2) & (j != i));
+  }
+  return count;
+}
+
+// Coordinates, relative to the grid's origin, beyond which the candidate scan of a particle
+// falls back to the exact one (a float could not hold them, or their rounding would widen
+// its rows to whole cells).
+constexpr double kFloatScanLimit = 1e6;
+
+// The float threshold for particle i's candidates, whose coordinates relative to the grid's
+// origin are at most `extent` in magnitude: every j within `radius` (in double) passes.
+// Rounding a coordinate to float moves it by at most 2^-24 of its magnitude (at most extent
+// for i, extent + radius for such a j), and the difference's own rounding adds 2^-24 of it
+// (below radius): each axis's difference is off by at most e = 2^-24 (2 extent + 3 radius),
+// the distance by sqrt(3) e, and the squares and sums round by a few 2^-24 more. The
+// threshold allows twice that and 1e-6 relative: a few more candidates at most.
+float candidate_reach2(double extent, double radius) {
+  const double e = 0x1p-24 * (2 * extent + 3 * radius);
+  const double reach = radius + 2 * std::sqrt(3.0) * e;
+  return static_cast<float>(reach * reach * (1 + 1e-6));
+}
+
+// build_neighbour_list and build_candidate_list (Scan says which).
+void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius, NeighbourList& out,
+                Scan scan, std::vector<Index>* staging) {
   const std::vector<Index>& order = hash.sorted_indices();
   if (order.size() != positions.size())
     throw std::invalid_argument("build_neighbour_list: the hash was built from another particle set");
@@ -188,19 +302,39 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
     throw std::invalid_argument("build_neighbour_list: radius larger than twice the hash cell size (or NaN)");
   const Index n = static_cast<Index>(positions.size());
   const Real radius2 = radius * radius;
+  const bool distances = scan == Scan::kExactWithDistances;
+  const bool floats = scan == Scan::kCandidates;
+  const Vec3 origin = hash.origin();
 
   // Positions gathered into hash order once, one array per coordinate, so that the
-  // candidates of a row of cells are contiguous in memory and their distances vectorise.
+  // candidates of a row of cells are contiguous in memory and their distances vectorise:
+  // in double for an exact scan; relative to the grid's origin in floats for a candidate
+  // scan (which falls back to the exact scan, and so also gathers doubles, only for a
+  // particle far outside the grid: kFloatScanLimit).
   // (References, not a structured binding: clang 14 cannot capture those in OpenMP regions.)
   std::vector<Real>& gx = out.gathered_[0];
   std::vector<Real>& gy = out.gathered_[1];
   std::vector<Real>& gz = out.gathered_[2];
-  // kPad entries past the end, so that a row's last, partial group of four loads in bounds
-  // (its lanes past the row are masked off).
-  constexpr Index kPad = 4;
-  gx.resize(n + kPad, 0);
-  gy.resize(n + kPad, 0);
-  gz.resize(n + kPad, 0);
+  std::vector<float>& fx = out.gathered_float_[0];
+  std::vector<float>& fy = out.gathered_float_[1];
+  std::vector<float>& fz = out.gathered_float_[2];
+  // kPad entries past the end, so that a row's last, partial group loads in bounds (its
+  // lanes past the row are masked off).
+  bool far_particles = false;  // (a candidate build's particles beyond kFloatScanLimit)
+  if (floats) {
+#pragma omp parallel for schedule(static) reduction(|| : far_particles) if (n > 4096)
+    for (Index i = 0; i < n; ++i)
+      far_particles = far_particles || !((positions[i] - origin).cwiseAbs().maxCoeff() < kFloatScanLimit);
+    fx.resize(n + kPad, 0);
+    fy.resize(n + kPad, 0);
+    fz.resize(n + kPad, 0);
+  }
+  const bool doubles = !floats || far_particles;
+  if (doubles) {
+    gx.resize(n + kPad, 0);
+    gy.resize(n + kPad, 0);
+    gz.resize(n + kPad, 0);
+  }
   std::vector<Index>& gorder = out.gathered_order_;
   gorder.resize(n + kPad, -1);
   out.offset.resize(static_cast<std::size_t>(n) + 1);
@@ -224,9 +358,17 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
 #pragma omp for schedule(static)
     for (Index k = 0; k < n; ++k) {
       const Vec3& p = positions[order[k]];
-      gx[k] = p.x();
-      gy[k] = p.y();
-      gz[k] = p.z();
+      if (floats) {
+        const Vec3 r = p - origin;
+        fx[k] = static_cast<float>(r.x());
+        fy[k] = static_cast<float>(r.y());
+        fz[k] = static_cast<float>(r.z());
+      }
+      if (doubles) {
+        gx[k] = p.x();
+        gy[k] = p.y();
+        gz[k] = p.z();
+      }
       gorder[k] = order[k];
     }
 
@@ -249,61 +391,36 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
       std::size_t used = 0;
       SpatialHash::CandidateRows rows;
       for (Index i = begin; i < end; ++i) {
-        const Real xi = positions[i].x(), yi = positions[i].y(), zi = positions[i].z();
         const int row_count = hash.candidate_rows_within(positions[i], radius, rows);
         std::size_t candidates = 0;
         for (int r = 0; r < row_count; ++r) candidates += rows[r][1] - rows[r][0];
-        if (stage && used + candidates + 4 > room) {  // + 4: left_pack's slack. Outgrown: to the block
+        if (stage && used + candidates + 8 > room) {  // + 8: the packs' slack. Outgrown: to the block
           block.index.resize(std::max<std::size_t>(2 * used, used + candidates + 1024));
           std::copy_n(stage, used, block.index.begin());
           stage = nullptr;
           block.staged = NeighbourList::Block::kNotStaged;
         }
-        if (!stage && block.index.size() < used + candidates + 4) {
+        if (!stage && block.index.size() < used + candidates + 8) {
           const std::size_t grown = std::max<std::size_t>(2 * block.index.size(), used + candidates + 1024);
           block.index.resize(grown);
           if (distances) block.distance.resize(grown);
         }
-        // d2 is summed as Eigen's squaredNorm() does, ((dx^2 + dy^2) + dz^2), so distances are
-        // exactly |x_i - x_j|; the AVX2 path does the same operations four candidates at a time.
         Index* index = (stage ? stage : block.index.data()) + used;
         Real* d2s = distances ? block.distance.data() + used : nullptr;
         std::size_t count = 0;
-        for (int r = 0; r < row_count; ++r) {
-          int s = rows[r][0];
-          const int last = rows[r][1];
-#if defined(__AVX2__)
-          // The vector path runs to the row's end: its last group of four masks off the lanes
-          // past it (they read the next row's slots or the padding). Local pointers: the
-          // stores (may-alias vector types) would otherwise reload the vectors' data pointers
-          // every group.
-          const Real *px = gx.data(), *py = gy.data(), *pz = gz.data();
-          const Index* pj = gorder.data();
-          const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
-          const __m256d vr2 = _mm256_set1_pd(radius2);
-          const __m128i vi = _mm_set1_epi32(i);
-          for (; s < last; s += 4) {
-            const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(px + s));
-            const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(py + s));
-            const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(pz + s));
-            const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                                             _mm256_mul_pd(dz, dz));
-            const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pj + s));
-            const int self = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(j4, vi)));
-            const int inside = last - s >= 4 ? 0xF : (1 << (last - s)) - 1;
-            const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ)) & ~self & inside;
-            count = distances ? neighbour_filter::left_pack(j4, d2, mask, index, d2s, count)
-                              : neighbour_filter::left_pack_indices(j4, mask, index, count);
-          }
-#endif
-          for (; s < last; ++s) {
-            const Real dx = xi - gx[s], dy = yi - gy[s], dz = zi - gz[s];
-            const Real d2 = dx * dx + dy * dy + dz * dz;
-            const Index j = order[s];
-            index[count] = j;
-            if (distances) d2s[count] = d2;
-            count += static_cast<std::size_t>((d2 < radius2) & (j != i));
-          }
+        const Vec3 r = positions[i] - origin;
+        const double extent = r.cwiseAbs().maxCoeff();
+        if (floats && extent < kFloatScanLimit) {
+          const float reach2 = candidate_reach2(extent, radius);
+          const float xi = static_cast<float>(r.x()), yi = static_cast<float>(r.y()), zi = static_cast<float>(r.z());
+          for (int k = 0; k < row_count; ++k)
+            count = scan_candidates(fx.data(), fy.data(), fz.data(), gorder.data(), rows[k][0], rows[k][1], i, xi, yi,
+                                    zi, reach2, index, count);
+        } else {
+          const Real xi = positions[i].x(), yi = positions[i].y(), zi = positions[i].z();
+          for (int k = 0; k < row_count; ++k)
+            count = scan_exact(gx.data(), gy.data(), gz.data(), gorder.data(), rows[k][0], rows[k][1], i, xi, yi, zi,
+                               radius2, index, d2s, count);
         }
         if (distances) {
           // Correctly rounded square roots, vectorised by Eigen (std::sqrt's errno keeps GCC scalar).
@@ -322,7 +439,21 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
     for (Index chunk = 0; chunk < static_cast<Index>(out.blocks_.size()); ++chunk)
       if (staged && out.blocks_[chunk].index.capacity() > 0) std::vector<Index>().swap(out.blocks_[chunk].index);
   }
+  // The doubles a candidate build gathered for far particles are not kept.
+  if (floats)
+    for (auto& g : out.gathered_) std::vector<Real>().swap(g);
   if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
+}
+}  // namespace
+
+void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
+                          NeighbourList& out, bool distances, std::vector<Index>* staging) {
+  build_rows(hash, positions, radius, out, distances ? Scan::kExactWithDistances : Scan::kExact, staging);
+}
+
+void build_candidate_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
+                          NeighbourList& out, std::vector<Index>* staging) {
+  build_rows(hash, positions, radius, out, Scan::kCandidates, staging);
 }
 
 std::size_t NeighbourList::entries() const {
@@ -342,6 +473,7 @@ void NeighbourList::add_memory_usage(const std::string& prefix, MemoryUsage& out
   out.add(prefix + ".build_blocks", blocks);
   std::size_t scratch = MemoryUsage::held(packed_);
   for (const auto& g : gathered_) scratch += MemoryUsage::held(g);
+  for (const auto& g : gathered_float_) scratch += MemoryUsage::held(g);
   scratch += MemoryUsage::held(gathered_order_);
   out.add(prefix + ".build_scratch", scratch);
 }
@@ -412,8 +544,10 @@ bool SkinNeighbourLists::needs_rebuild(const Displacements& all, std::size_t par
 
 void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions,
                                  std::vector<Index>* staging) {
-  // The filter measures every candidate again: the candidates keep no distances.
-  build_neighbour_list(hash, positions, candidate_radius(), candidates_, false, staging);
+  // The filter measures every candidate again: the candidates keep no distances, and may
+  // hold a few pairs just beyond the candidate radius (build_candidate_list), which the
+  // filter drops (see the class comment).
+  build_candidate_list(hash, positions, candidate_radius(), candidates_, staging);
   built_at_ = positions;
   built_ = true;
   ++rebuilds_;

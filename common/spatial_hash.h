@@ -219,6 +219,7 @@ struct NeighbourList {
     // (`used` stays from build to build: the next staged build sizes the chunk's part by it)
   };
   std::array<std::vector<Real>, 3> gathered_;
+  std::array<std::vector<float>, 3> gathered_float_;  // build_candidate_list: relative to the grid's origin
   std::vector<Index> gathered_order_;  // the hash's order, padded like gathered_
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
@@ -237,6 +238,15 @@ struct NeighbourList {
 // instead of in per-chunk buffers kept from build to build. The list is the same.
 void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out, bool distances = true, std::vector<Index>* staging = nullptr);
+
+// Candidate rows for Verlet lists: what build_neighbour_list(..., false, staging) gives,
+// and possibly a few more pairs, at most 1e-6 relative plus a few float ulps of the
+// coordinates beyond `radius`: the distances are tested in floats, eight at a time, against
+// a radius widened by a bound on their rounding (a particle more than 1e6 from the grid's
+// origin is scanned exactly). A caller that filters the rows to a smaller radius, exactly,
+// finds the same rows.
+void build_candidate_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
+                          NeighbourList& out, std::vector<Index>* staging = nullptr);
 
 // What a staged build of a list of n rows asks of the staging area when the last build held
 // `entries` (each chunk of rows asks for its last count and some slack): a staging area of at
@@ -262,6 +272,9 @@ void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourLi
 // at most d_i + d_j, the displacements since the rebuild, so while the two largest
 // displacements sum to less than the skin, every pair within radius is a candidate and the
 // filtered lists hold exactly the neighbours a fresh search would find (in another order).
+// The candidates come from build_candidate_list, so a few pairs just beyond radius + skin
+// may be among them; such a pair comes within radius only after displacements summing to
+// more than the skin, which asks for a rebuild first: the filtered lists are the same.
 class SkinNeighbourLists {
  public:
   // radius: the neighbour radius; skin >= 0 (0: a rebuild every time). The hash given to

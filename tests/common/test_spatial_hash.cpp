@@ -365,6 +365,100 @@ TEST(SpatialHash, ListWithoutDistancesHasTheSameRows) {
   EXPECT_GT(with.index.size(), 20000u);
 }
 
+// build_candidate_list tests in floats: each of its rows holds the exact row (the same
+// pairs, in the same order) and at most a few more pairs, each closer than the radius plus
+// the documented bound on the rounding (1e-6 relative, and about 7e-7 of the particle's
+// coordinates from the grid's origin); the same at 1 and 2 threads. Returns the extra pairs.
+std::size_t expect_candidates_hold_the_exact_rows(const Vec3& lo, const Vec3& hi, Real cell, Real radius,
+                                                   const std::vector<Vec3>& x) {
+  SpatialHash hash;
+  hash.configure(lo, hi, cell);
+  hash.build(x);
+  NeighbourList exact;
+  build_neighbour_list(hash, x, radius, exact, false);
+  const int saved = omp_get_max_threads();
+  std::vector<NeighbourList> lists(2);
+  for (int t = 1; t <= 2; ++t) {
+    omp_set_num_threads(t);
+    build_candidate_list(hash, x, radius, lists[t - 1]);
+  }
+  omp_set_num_threads(saved);
+  EXPECT_EQ(lists[0].offset, lists[1].offset);
+  EXPECT_EQ(lists[0].index, lists[1].index);
+  const NeighbourList& candidates = lists[0];
+  EXPECT_TRUE(candidates.distance.empty());
+  EXPECT_TRUE(candidates.row_end.empty());
+  std::size_t extra = 0;
+  for (Index i = 0; i < static_cast<Index>(x.size()); ++i) {
+    const Real extent = (x[i] - lo).cwiseAbs().maxCoeff();
+    const Real bound = radius * (1 + 1e-6) + 1e-6 * (2 * extent + 3 * radius);
+    std::uint32_t e = exact.offset[i];
+    for (std::uint32_t k = candidates.offset[i]; k < candidates.offset[i + 1]; ++k) {
+      const Index j = candidates.index[k];
+      if (e < exact.offset[i + 1] && exact.index[e] == j) {
+        ++e;
+        continue;
+      }
+      ++extra;
+      EXPECT_NE(j, i);
+      EXPECT_LT((x[i] - x[j]).norm(), bound) << "particle " << i << ", extra candidate " << j;
+    }
+    EXPECT_EQ(e, exact.offset[i + 1]) << "particle " << i << " misses exact neighbours from entry " << e;
+  }
+  return extra;
+}
+
+// In a random cloud the pairs within the margin are a handful among 10^5 and more (rows of
+// about 8 and 60 at the two radii).
+TEST(SpatialHash, CandidateListHoldsTheExactRows) {
+  const CubeCloud cloud(29);
+  EXPECT_LT(expect_candidates_hold_the_exact_rows(Vec3::Zero(), Vec3::Ones(), 0.05, 0.05, cloud.x), 20u);
+  EXPECT_LT(expect_candidates_hold_the_exact_rows(Vec3::Zero(), Vec3::Ones(), 0.05, 0.1, cloud.x), 100u);
+}
+
+// Near and far outside the grid: beyond 1e6 from its origin a particle is scanned exactly,
+// nearer its coordinates widen the margin. Coincident particles and NaN positions as in the
+// exact list.
+TEST(SpatialHash, CandidateListOutsideTheGrid) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  auto x = random_points(2500, Vec3::Constant(-0.15), Vec3::Constant(1.15), 30);
+  for (const Vec3& centre : {Vec3(-50, -50, -50), Vec3(8e3, 80, 80), Vec3(3e6, -3, 0.5)}) {
+    const auto cluster = random_points(60, centre - Vec3::Constant(0.1), centre + Vec3::Constant(0.1), 31);
+    x.insert(x.end(), cluster.begin(), cluster.end());
+  }
+  x.push_back(x[7]);
+  x.push_back(Vec3(std::numeric_limits<Real>::quiet_NaN(), 0.5, 0.5));
+  expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, x);
+}
+
+// Pairs a hair inside and outside the radius (1e-7 relative), at coordinates up to 60
+// from the grid's origin, where a float's rounding is about 4e-6: every pair inside is a
+// candidate (a float test against the radius itself would lose some; the margin keeps them).
+TEST(SpatialHash, CandidateListKeepsPairsAHairInsideTheRadius) {
+  const Real radius = 3;
+  const Vec3 lo(-4, 2, 100), hi = lo + Vec3::Constant(60);
+  std::mt19937_64 rng(32);
+  std::uniform_real_distribution<Real> u(0, 1);
+  std::normal_distribution<Real> g(0, 1);
+  std::vector<Vec3> x;
+  for (int k = 0; k < 4000; ++k) {
+    const Vec3 a = lo + Vec3(u(rng), u(rng), u(rng)) * 56 + Vec3::Constant(2);
+    const Vec3 dir = Vec3(g(rng), g(rng), g(rng)).normalized();
+    x.push_back(a);
+    x.push_back(a + dir * radius * (k % 2 ? 1 - 1e-7 : 1 + 1e-7));
+  }
+  SpatialHash hash;
+  hash.configure(lo, hi, radius);
+  hash.build(x);
+  NeighbourList exact;
+  build_neighbour_list(hash, x, radius, exact, false);
+  std::size_t inside = 0;
+  for (Index i = 2; i < static_cast<Index>(x.size()); i += 4)  // the pairs 1e-7 inside: k odd
+    inside += std::count(exact.index.begin() + exact.offset[i], exact.index.begin() + exact.offset[i + 1], i + 1);
+  EXPECT_EQ(inside, 2000u);
+  expect_candidates_hold_the_exact_rows(lo, hi, radius, radius, x);
+}
+
 TEST(SpatialHash, QueryAabbIsASupersetFromOverlappingCellsOnly) {
   const Vec3 lo(0, 0, 0), hi(1, 1, 1);
   const auto x = random_points(4000, Vec3::Constant(-0.3), Vec3::Constant(1.3), 9);
@@ -547,8 +641,9 @@ TEST(SkinNeighbourLists, SameSetsAsBruteForceAfterMotionsBelowTheCriterion) {
 TEST(SkinNeighbourLists, DisplacementPastTheCriterionTriggersARebuild) {
   const Vec3 lo(0, 0, 0), hi(1, 1, 1);
   const Real radius = 0.1, skin = 0.03;
-  // a and b a hair beyond radius + skin apart (not candidates of each other), c far away.
-  const Real gap = (radius + skin) * (1 + 1e-12);
+  // a and b just beyond radius + skin apart (1e-5 relative, past the candidates' float
+  // margin: not candidates of each other), c far away.
+  const Real gap = (radius + skin) * (1 + 1e-5);
   const std::vector<Vec3> x0 = {Vec3(0.3, 0.5, 0.5), Vec3(0.3 + gap, 0.5, 0.5), Vec3(0.9, 0.9, 0.9)};
   SkinSetup s(lo, hi, radius, skin);
   s.rebuild(x0);
