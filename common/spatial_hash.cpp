@@ -539,7 +539,9 @@ bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const
 
 bool SkinNeighbourLists::needs_rebuild(const Displacements& all, std::size_t particles) const {
   if (!built_ || particles != built_at_.size() || all.nan) return true;
-  return !(std::sqrt(all.first) + std::sqrt(all.second) < skin_ * (1 - kSkinSlack));
+  const Real largest_two = std::sqrt(all.first) + std::sqrt(all.second);
+  const Real box_diagonal = all.lo.x() <= all.hi.x() ? (all.hi - all.lo).norm() : 0;
+  return !(std::min(largest_two, box_diagonal) < skin_ * (1 - kSkinSlack));
 }
 
 void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions,

@@ -269,11 +269,11 @@ void prepare_filtered_rows(const NeighbourList& candidates, Index n, NeighbourLi
 
 // Verlet (skin) neighbour lists (Verlet 1967): at a rebuild, candidates within radius + skin
 // from the hash; every step, the candidates closer than radius. A pair's distance changes by
-// at most d_i + d_j, the displacements since the rebuild, so while the two largest
-// displacements sum to less than the skin, every pair within radius is a candidate and the
+// at most |d_i - d_j|, where d are the displacements since the rebuild, so while no two of
+// them differ by the skin (needs_rebuild), every pair within radius is a candidate and the
 // filtered lists hold exactly the neighbours a fresh search would find (in another order).
 // The candidates come from build_candidate_list, so a few pairs just beyond radius + skin
-// may be among them; such a pair comes within radius only after displacements summing to
+// may be among them; such a pair comes within radius only after displacements differing by
 // more than the skin, which asks for a rebuild first: the filtered lists are the same.
 class SkinNeighbourLists {
  public:
@@ -285,18 +285,29 @@ class SkinNeighbourLists {
   Real candidate_radius() const { return radius_ + skin_; }
 
   // True when the candidates may miss a neighbour at `positions`: never built, another
-  // particle count, or the two largest displacements since the rebuild summing to the skin
-  // or more (a NaN displacement counts as too large). Serial; largest values do not depend
-  // on the order they are visited in.
+  // particle count, or two displacements since the rebuild that may differ by the skin or
+  // more (a NaN displacement counts as too large). Two bounds on max |d_i - d_j| are taken,
+  // the smaller deciding: the two largest |d| summed, and the diagonal of the box that holds
+  // every d (much the smaller where the particles move together: the 16k dam break then
+  // rebuilds 25 times in 300 steps instead of 39). Serial; largest values and boxes do not
+  // depend on the order they are visited in.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
   // The same test in parts, for a caller that visits the particles anyway: the two largest
-  // squared displacements since the rebuild over particles [first, last) (a NaN noted), the
-  // parts merged in any order, then the verdict. Gives needs_rebuild(positions) exactly when
-  // the parts cover every particle (and the candidates were built for as many).
+  // squared displacements since the rebuild over particles [first, last) and their box (a
+  // NaN noted), the parts merged in any order, then the verdict. Gives
+  // needs_rebuild(positions) exactly when the parts cover every particle (and the
+  // candidates were built for as many).
   struct Displacements {
     Real first = 0, second = 0;  // the two largest squared displacements
+    Vec3 lo = Vec3::Constant(std::numeric_limits<Real>::infinity());  // their box (empty: lo > hi)
+    Vec3 hi = -lo;
     bool nan = false;
-    void add(Real d2) {
+    void add(const Vec3& d) {
+      add_squared(d.squaredNorm());
+      lo = lo.cwiseMin(d);
+      hi = hi.cwiseMax(d);
+    }
+    void add_squared(Real d2) {
       if (d2 > second) {
         if (d2 > first) {
           second = first;
@@ -308,11 +319,15 @@ class SkinNeighbourLists {
         nan = true;
       }
     }
-    void merge(const Displacements& o) { add(o.first), add(o.second), nan = nan || o.nan; }
+    void merge(const Displacements& o) {
+      add_squared(o.first), add_squared(o.second), nan = nan || o.nan;
+      lo = lo.cwiseMin(o.lo);
+      hi = hi.cwiseMax(o.hi);
+    }
   };
   Displacements displacements(const std::vector<Vec3>& positions, Index first, Index last) const {
     Displacements out;
-    for (Index i = first; i < last; ++i) out.add((positions[i] - built_at_[i]).squaredNorm());
+    for (Index i = first; i < last; ++i) out.add(positions[i] - built_at_[i]);
     return out;
   }
   bool needs_rebuild(const Displacements& all, std::size_t particles) const;

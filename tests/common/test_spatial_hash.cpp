@@ -695,6 +695,49 @@ TEST(SkinNeighbourLists, DisplacementPastTheCriterionTriggersARebuild) {
   EXPECT_TRUE(s.lists.needs_rebuild(x));
 }
 
+// Particles that move together change no distance: a common drift of twice the skin, plus
+// relative motions that stay below the skin (the box of the displacements has a diagonal
+// under it), asks for no rebuild, and the filtered lists are the brute-force sets; relative
+// motions of the skin or more ask for one. Measured in parts (two ranges merged) the
+// verdicts are the same.
+TEST(SkinNeighbourLists, ParticlesMovingTogetherNeedNoRebuild) {
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  const Real radius = 0.1, skin = 0.03;
+  const auto x0 = random_points(3000, Vec3::Constant(0.1), Vec3::Constant(0.9), 33);
+  SkinSetup s(lo, hi, radius, skin);
+  s.rebuild(x0);
+  const Vec3 drift = Vec3(1, -2, 2) / 3 * (2 * skin);
+  std::mt19937_64 rng(34);
+  std::uniform_real_distribution<Real> u(-1, 1);
+  auto verdict_in_parts = [&](const std::vector<Vec3>& x) {
+    const Index n = static_cast<Index>(x.size()), half = n / 2;
+    SkinNeighbourLists::Displacements all = s.lists.displacements(x, half, n);
+    all.merge(s.lists.displacements(x, 0, half));
+    return s.lists.needs_rebuild(all, x.size());
+  };
+  for (const Real spread : {0.0, 0.25 * skin, 0.55 * skin}) {
+    // Each coordinate of each relative motion within +-spread / sqrt(3) / 2: the box's
+    // diagonal is at most spread (< skin), while the largest displacements are near 2 skin.
+    std::vector<Vec3> x = x0;
+    for (Vec3& p : x) p += drift + Vec3(u(rng), u(rng), u(rng)) * (spread / std::sqrt(3.0) / 2);
+    EXPECT_FALSE(s.lists.needs_rebuild(x)) << spread;
+    EXPECT_FALSE(verdict_in_parts(x)) << spread;
+    NeighbourList list;
+    s.lists.neighbours(x, list);
+    expect_same_sets(list, x, radius);
+  }
+  // Two particles moving apart by the skin, on top of the drift: their box is a skin wide.
+  std::vector<Vec3> x = x0;
+  for (Vec3& p : x) p += drift;
+  x[10].x() += 0.5 * skin;
+  x[20].x() -= 0.5 * skin;
+  EXPECT_TRUE(s.lists.needs_rebuild(x));
+  EXPECT_TRUE(verdict_in_parts(x));
+  x[20].x() += 0.01 * skin;  // 0.99 of it: the two may not have met anyone new
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
+  EXPECT_FALSE(verdict_in_parts(x));
+}
+
 TEST(SkinNeighbourLists, ZeroSkinRebuildsEveryTime) {
   const auto x = random_points(500, Vec3::Zero(), Vec3::Ones(), 23);
   SkinSetup s(Vec3::Zero(), Vec3::Ones(), 0.1, 0);
