@@ -43,21 +43,11 @@ std::array<WallPlane, 6> BoxWalls::planes(Real t) const {
 }
 
 void BoxWalls::apply(ParticleSet& p, Real time) const {
-  const Real reach = 2 * particle_radius;  // metres
-  const Real k = domain.wall_stiffness, c = domain.wall_damping;
   const auto walls = planes(time);
   const Index n = static_cast<Index>(p.size());
 #pragma omp parallel for schedule(static)
-  for (Index i = 0; i < n; ++i) {
-    if (p.flags[i] & (kFixed | kKinematic)) continue;
-    const Vec3& v = p.velocity_eval[i];
-    Vec3 a = Vec3::Zero();
-    for (const WallPlane& w : walls) {
-      const Real d = reach - w.distance(p.position[i]) * sim_scale;
-      if (d > 0) a += (k * d - c * (v - w.velocity).dot(w.normal)) * w.normal;
-    }
-    p.acceleration[i] += a;
-  }
+  for (Index i = 0; i < n; ++i)
+    if (!(p.flags[i] & (kFixed | kKinematic))) p.acceleration[i] += acceleration(p, i, walls);
 }
 
 }  // namespace sph

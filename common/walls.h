@@ -36,6 +36,20 @@ struct BoxWalls {
   // FLUIDS v.2 wall force, per wall: a += (k d - c (v - v_wall).n) n, with d the penetration
   // in metres of the particle's 2-radius shell, applied only while d > 0.
   void apply(ParticleSet& particles, Real time) const;
+  // The acceleration apply() adds to particle i (not fixed or kinematic), from the walls at
+  // its time (planes(time)), in wall order: a pass that sets i's acceleration can add it
+  // there instead, with the same bits.
+  Vec3 acceleration(const ParticleSet& particles, Index i, const std::array<WallPlane, 6>& walls) const {
+    const Real reach = 2 * particle_radius;  // metres
+    const Real k = domain.wall_stiffness, c = domain.wall_damping;
+    const Vec3& v = particles.velocity_eval[i];
+    Vec3 a = Vec3::Zero();
+    for (const WallPlane& w : walls) {
+      const Real d = reach - w.distance(particles.position[i]) * sim_scale;
+      if (d > 0) a += (k * d - c * (v - w.velocity).dot(w.normal)) * w.normal;
+    }
+    return a;
+  }
 };
 
 }  // namespace sph

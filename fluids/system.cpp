@@ -365,8 +365,12 @@ bool System::vectorised_force_pass() const {
 }
 
 void System::compute_forces() {
+  walls_in_force_pass_ = false;
 #if defined(__AVX2__)
   if (vectorised_force_pass()) {
+    // Without extensions (whose forces come before the walls') the pass adds the walls'
+    // force to each acceleration it sets, in the order walls_.apply() would.
+    walls_in_force_pass_ = extensions_.empty();
     if (scene_.solver.single_precision_forces) uniform_fluid_forces_single();
     else uniform_fluid_forces();
   } else
@@ -377,7 +381,7 @@ void System::compute_forces() {
     force_pass<false>();
   ParticleSet& p = particles_;
   for (auto& e : extensions_) e->accumulate_forces(*this);
-  walls_.apply(p, time_);
+  if (!walls_in_force_pass_) walls_.apply(p, time_);
   colliders_.apply(p, dt());
 }
 

@@ -160,6 +160,15 @@ class System {
   // has slack, so it skips only images the exact test would reject too.
   static constexpr Real kImageBoundSlack = 1 + 1e-9;
   void uniform_fluid_density();  // (AVX2 builds)
+  // The acceleration a vectorised force pass sets for particle i from its SPH sum: with the
+  // walls' force added where compute_forces asked for it (walls_in_force_pass_), which is
+  // what walls_.apply() would add after the pass, with the same bits, but without its sweep.
+  Vec3 fluid_acceleration(Index i, const Vec3& a_sph, const std::array<WallPlane, 6>& walls) const {
+    Vec3 a = total_acceleration(i, a_sph);
+    if (walls_in_force_pass_ && !(particles_.flags[i] & (kFixed | kKinematic)))
+      a += walls_.acceleration(particles_, i, walls);
+    return a;
+  }
   void uniform_fluid_forces();   // (AVX2 builds)
   void uniform_fluid_forces_single();  // solver.fluid_precision = "single" (AVX2 builds)
   Real choose_dt();
@@ -188,6 +197,7 @@ class System {
   ViscosityKernel viscosity_;
   BoxWalls walls_;
   std::array<WallPlane, 6> wall_planes_;  // this step's walls (mirror boundary)
+  bool walls_in_force_pass_ = false;       // compute_forces: the force pass adds the walls' force
   Colliders colliders_;
   // What the vectorised force loop reads of each neighbour, one cache line per particle.
   struct alignas(64) ForceInput {

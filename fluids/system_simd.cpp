@@ -178,6 +178,7 @@ void System::uniform_fluid_forces() {
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
+  const std::array<WallPlane, 6> box_walls = walls_.planes(time_);  // (for fluid_acceleration)
   force_input_.resize(n);
   ForceInput* in = force_input_.data();
   const Real* pressure = force_pressure();
@@ -264,7 +265,7 @@ void System::uniform_fluid_forces() {
       }
       Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
       add_own_image_forces(i, near, walls, pi, mu, sum);
-      p.acceleration[i] = total_acceleration(i, sum / rhoi);
+      p.acceleration[i] = fluid_acceleration(i, sum / rhoi, box_walls);
     }
   }
 }
