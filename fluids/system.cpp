@@ -268,18 +268,6 @@ void System::step() {
   times_.emit += seconds_since(t6);
 }
 
-// Mirror boundary (scene.domain.mirror): the walls within h of particle i, so its density
-// and forces also sum over the mirror images of its neighbours (and of itself). An image of
-// a neighbour within h of x_i is always the image of a neighbour already in i's list (for
-// particles on the domain side), so no second search is needed.
-int System::mirror_walls_near(Index i, WallList& near) const {
-  const Real h_scene = smoothing_radius() / sim_scale();
-  int count = 0;
-  for (const WallPlane& w : wall_planes_)
-    if (w.distance(particles_.position[i]) < h_scene) near.plane[count++] = &w;
-  return count;
-}
-
 void System::compute_density_pressure() {
   wall_planes_ = walls_.planes(time_);
 #if defined(__AVX2__)
@@ -474,23 +462,6 @@ void System::add_own_image_forces(Index i, const WallList& near, int walls, Real
     sum += term * (p.mass[i] / p.density[i]);
   }
 }
-
-Vec3 System::total_acceleration(Index i, Vec3 a_sph) const {
-  // The FLUIDS "speed limit" caps the SPH acceleration, not the velocity.
-  const Real limit = scene_.solver.acceleration_limit;
-  if (limit > 0) {
-    const Real len = a_sph.norm();
-    if (len > limit) a_sph *= limit / len;
-  }
-  Vec3 a = a_sph + scene_.solver.gravity;
-  if (const auto& pg = scene_.solver.point_gravity) {
-    const Vec3 d = pg->center - particles_.position[i];
-    const Real len = d.norm();
-    if (len > 0) a += (pg->strength / len) * d;
-  }
-  return a;
-}
-
 
 Vec3 System::handle_load(std::size_t h) const {
   Vec3 f = Vec3::Zero();  // serial, in particle order

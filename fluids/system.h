@@ -137,7 +137,18 @@ class System {
     const WallPlane& operator[](int w) const { return *plane[w]; }
   };
   int walls_near(Index i, WallList& near) const { return scene_.domain.mirror ? mirror_walls_near(i, near) : 0; }
-  int mirror_walls_near(Index i, WallList& near) const;
+  // Mirror boundary (scene.domain.mirror): the walls within h of particle i, so its density
+  // and forces also sum over the mirror images of its neighbours (and of itself). An image of
+  // a neighbour within h of x_i is always the image of a neighbour already in i's list (for
+  // particles on the domain side), so no second search is needed. (Inline: the passes call
+  // it for every particle.)
+  int mirror_walls_near(Index i, WallList& near) const {
+    const Real h_scene = smoothing_radius() / sim_scale();
+    int count = 0;
+    for (const WallPlane& w : wall_planes_)
+      if (w.distance(particles_.position[i]) < h_scene) near.plane[count++] = &w;
+    return count;
+  }
   void compute_density_pressure();
   bool start_filtering_in_density();
   template <bool kAllInPressure>
@@ -154,7 +165,21 @@ class System {
   // passes add them after their lanes; mu: the one viscosity those passes assume).
   void add_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu, Vec3& sum) const;
   // SPH acceleration plus the acceleration limit, gravity and point gravity.
-  Vec3 total_acceleration(Index i, Vec3 a_sph) const;
+  Vec3 total_acceleration(Index i, Vec3 a_sph) const {  // (inline: once per particle per step)
+    // The FLUIDS "speed limit" caps the SPH acceleration, not the velocity.
+    const Real limit = scene_.solver.acceleration_limit;
+    if (limit > 0) {
+      const Real len = a_sph.norm();
+      if (len > limit) a_sph *= limit / len;
+    }
+    Vec3 a = a_sph + scene_.solver.gravity;
+    if (const auto& pg = scene_.solver.point_gravity) {
+      const Vec3 d = pg->center - particles_.position[i];
+      const Real len = d.norm();
+      if (len > 0) a += (pg->strength / len) * d;
+    }
+    return a;
+  }
   // Mirror images of neighbour j across a wall with i at distance d_i from it can be within
   // h only if d_i + d_j < h (the image's offset along the normal is d_i + d_j). The bound
   // has slack, so it skips only images the exact test would reject too.
