@@ -780,6 +780,11 @@ PlyVertices read_ply_vertices(const std::string& path) {
     } else if (tok[0] == "element") {
       std::int64_t count = 0;
       if (tok.size() != 3 || !parse_int(tok[2], count) || count < 0) fail("bad element line");
+      for (const auto& e : elements)
+        if (e.name == tok[1]) fail("two elements named " + std::string(tok[1]));
+      // Every element read before the vertices is walked instance by instance, even one
+      // without properties: a count beyond the file's bytes is refused before that walk.
+      if (static_cast<std::uint64_t>(count) > file.size()) fail("element count does not fit in the file");
       elements.push_back({std::string(tok[1]), static_cast<std::uint64_t>(count), {}});
     } else if (tok[0] == "property") {
       if (elements.empty()) fail("property before any element");
