@@ -105,17 +105,29 @@ const CaseRun& speedup_base(const CaseResult& r) {
 }
 
 nlohmann::json machine_info() {
-  std::string cpu = "unknown";
+  std::string cpu = "unknown", family, model;
   long logical = 0;
   std::ifstream in("/proc/cpuinfo");
   std::string line;
+  // The value after "key<tabs>: ", when the line holds exactly that key.
+  auto value_of = [&](const char* key, std::string& out) {
+    const auto colon = line.find(':');
+    if (!out.empty() || colon == std::string::npos || line.rfind(key, 0) != 0) return;
+    if (line.find_first_not_of(" \t", std::string(key).size()) != colon) return;  // a longer key
+    const auto start = line.find_first_not_of(' ', colon + 1);
+    if (start != std::string::npos) out = line.substr(start);
+  };
+  std::string name;
   while (std::getline(in, line)) {
     if (line.rfind("processor", 0) == 0) ++logical;
-    if (cpu == "unknown" && line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) cpu = line.substr(line.find_first_not_of(' ', colon + 1));
-    }
+    value_of("model name", name);
+    value_of("cpu family", family);
+    value_of("model", model);
   }
+  if (!name.empty()) cpu = name;
+  // Hosts that call themselves the same ("AMD EPYC") differ in speed by 1.5x and more here:
+  // the family and model tell them apart.
+  if (!family.empty() && !model.empty()) cpu += " (family " + family + ", model " + model + ")";
   if (logical == 0) logical = static_cast<long>(std::thread::hardware_concurrency());
   const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
   return {{"cpu", cpu},
