@@ -271,7 +271,7 @@ void System::step() {
 void System::compute_density_pressure() {
   wall_planes_ = walls_.planes(time_);
 #if defined(__AVX2__)
-  if (all_in_pressure_ && !number_density_)
+  if (all_in_pressure_)
     uniform_fluid_density();
   else
 #endif

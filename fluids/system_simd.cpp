@@ -73,8 +73,9 @@ struct Quad {
 
 // density_pressure_pass<true>, four neighbours at a time (AVX2):
 // rho_i = m_i W(0) + sum_j m_j W_poly6(r_ij) + the mirror images (Muller 2003 eq. 3 with
-// eq. 20). Lanes are summed in a fixed order: the result depends on the neighbour order
-// only, not on the threads.
+// eq. 20), or with number_density_ m_i (W(0) + sum_j W_poly6(r_ij) + images) (Solenthaler
+// and Pajarola 2008, as the scalar pass). Lanes are summed in a fixed order: the result
+// depends on the neighbour order only, not on the threads.
 void System::uniform_fluid_density() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
@@ -82,6 +83,7 @@ void System::uniform_fluid_density() {
   const Real image_bound = h / scale * kImageBoundSlack;
   const Real self_w = poly6_.value_r2(0);
   const Poly6Kernel poly6 = poly6_;
+  const bool number_density = number_density_;
   // Each row filtered just before it is summed (start_filtering_in_density).
   const bool filter = start_filtering_in_density();
   const NeighbourList& candidates = skin_lists_.candidates();
@@ -111,6 +113,7 @@ void System::uniform_fluid_density() {
       const __m256d vxi = _mm256_set1_pd(xi.x()), vyi = _mm256_set1_pd(xi.y()), vzi = _mm256_set1_pd(xi.z());
       const __m256d vscale = _mm256_set1_pd(scale), vh2 = _mm256_set1_pd(h2), vbound = _mm256_set1_pd(image_bound);
       const __m256d vc = _mm256_set1_pd(poly6.coefficient), two = _mm256_set1_pd(2.0);
+      const __m256d mass_i = _mm256_set1_pd(p.mass[i]);
       __m256d acc = _mm256_setzero_pd();
       // m_j W_poly6(r^2) = m_j c (h^2 - r^2)^3 where r^2 < h^2, else 0.
       auto add = [&](__m256d r2, __m256d m, __m256d keep) {
@@ -125,6 +128,7 @@ void System::uniform_fluid_density() {
         __m256d c[4];  // x, y, z, m of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
                    _mm256_load_pd(&in[q.j[3]].x), c);
+        if (number_density) c[3] = mass_i;  // each neighbour weighs m_i
         // |x_i - x_j|^2 in scene units, as squaredNorm() sums it, then scaled to metres (as
         // the scalar pass and the images below).
         const __m256d dx = _mm256_sub_pd(vxi, c[0]), dy = _mm256_sub_pd(vyi, c[1]), dz = _mm256_sub_pd(vzi, c[2]);
