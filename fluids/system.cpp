@@ -344,7 +344,7 @@ void System::density_pressure_pass() {
   }
 }
 
-bool System::vectorised_force_pass() const {
+bool System::single_precision_forces_apply() const {
 #if defined(__AVX2__)
   return pressure_active_ && all_in_pressure_ && uniform_viscosity_;
 #else
@@ -355,12 +355,13 @@ bool System::vectorised_force_pass() const {
 void System::compute_forces() {
   walls_in_force_pass_ = false;
 #if defined(__AVX2__)
-  if (vectorised_force_pass()) {
+  if (pressure_active_ && all_in_pressure_) {
     // Without extensions (whose forces come before the walls') the pass adds the walls'
     // force to each acceleration it sets, in the order walls_.apply() would.
     walls_in_force_pass_ = extensions_.empty();
-    if (scene_.solver.single_precision_forces) uniform_fluid_forces_single();
-    else uniform_fluid_forces();
+    if (!uniform_viscosity_) uniform_fluid_forces<true>();
+    else if (scene_.solver.single_precision_forces) uniform_fluid_forces_single();
+    else uniform_fluid_forces<false>();
   } else
 #endif
   if (pressure_active_ && all_in_pressure_)

@@ -55,9 +55,10 @@ class System {
   }
   const ParticleSet& particles() const { return particles_; }
   const Scene& scene() const { return scene_; }
-  // Whether this scene's force pass is the vectorised one, the pass solver.fluid_precision
-  // "single" applies to (an AVX2 build, SPH pressure on every material, one viscosity).
-  bool vectorised_force_pass() const;
+  // Whether solver.fluid_precision "single" applies to this scene: an AVX2 build, SPH
+  // pressure on every material and one viscosity for all (with several, the force pass is
+  // vectorised too, but stays double).
+  bool single_precision_forces_apply() const;
   const std::vector<MaterialInfo>& materials() const { return materials_; }
   // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()).
   const SpatialHash& hash() const { return hash_; }
@@ -162,7 +163,7 @@ class System {
   static Real corrected_pressure(Real pressure, Real moment_trace);
   // Adds to `sum` the pressure and viscosity terms, times m_i / rho_i, of particle i's own
   // mirror images across the `walls` walls near it, in wall order (the vectorised force
-  // passes add them after their lanes; mu: the one viscosity those passes assume).
+  // passes add them after their lanes; mu: particle i's viscosity).
   void add_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu, Vec3& sum) const;
   // SPH acceleration plus the acceleration limit, gravity and point gravity.
   Vec3 total_acceleration(Index i, Vec3 a_sph) const {  // (inline: once per particle per step)
@@ -194,7 +195,10 @@ class System {
       a += walls_.acceleration(particles_, i, walls);
     return a;
   }
-  void uniform_fluid_forces();   // (AVX2 builds)
+  // (AVX2 builds) kPairViscosity: materials of different viscosities, each pair taking their
+  // mean (as force_pass); otherwise one viscosity for all.
+  template <bool kPairViscosity>
+  void uniform_fluid_forces();
   void uniform_fluid_forces_single();  // solver.fluid_precision = "single" (AVX2 builds)
   Real choose_dt();
   void find_stable_step(StepLimit& out) const;
@@ -231,6 +235,7 @@ class System {
     Real pressure_q;           // p q (p the force pass's pressure)
   };
   std::vector<ForceInput> force_input_;
+  std::vector<Real> force_viscosity_;  // uniform_fluid_forces<true>: each particle's material viscosity
   struct alignas(32) ForceInputSingle {  // uniform_fluid_forces_single: position in scene units, in floats
     float x, y, z, vx, vy, vz, pressure, mass_over_density;
   };

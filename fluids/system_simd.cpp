@@ -1,7 +1,7 @@
 // The vectorised (AVX2) density and force passes of System, and the sweep of the pressure
-// gradient's renormalisation, for the common case: every material takes part in pressure
-// and (the force pass) all share one viscosity. They compute the same sums as the scalar
-// passes (fluids/system.cpp, fluids/pressure_correction.cpp), four neighbours at a time.
+// gradient's renormalisation, for the common case: every material takes part in pressure.
+// They compute the same sums as the scalar passes (fluids/system.cpp,
+// fluids/pressure_correction.cpp), four neighbours at a time.
 #include <immintrin.h>
 
 #include "fluids/system.h"
@@ -162,14 +162,16 @@ void System::uniform_fluid_density() {
   }
 }
 
-// force_pass<true> for the common case (every material in pressure, one viscosity), four
-// neighbours (and their mirror images) at a time (AVX2), with 1 / rho_i out of the sum:
+// force_pass<true> (every material in pressure), four neighbours (and their mirror images)
+// at a time (AVX2), with 1 / rho_i out of the sum:
 // a_i = 1/rho_i sum_j (m_j / rho_j) [-(p_i + p_j) grad W_spiky + mu lap W_visc (v_j - v_i)]
 // (Muller 2003 eqs. 10 and 14, without the 1/2 as in force_pass). The inputs are packed so
 // that a pair costs few operations: positions in metres, q_j = m_j / rho_j and p_j q_j, so
 // the term is G rij + V (v_j - v_i) with G = (p_i q_j + p_j q_j) 3c (h - r)^2 / r (as grad
-// W_spiky = -3c (h - r)^2 / r rij) and V = mu lap W_visc q_j. Lanes are summed in a fixed
-// order: the result depends on the neighbour order only, not on the threads.
+// W_spiky = -3c (h - r)^2 / r rij) and V = mu lap W_visc q_j, mu the materials' one
+// viscosity or, kPairViscosity, the pair's mean (mu_i + mu_j) / 2. Lanes are summed in a
+// fixed order: the result depends on the neighbour order only, not on the threads.
+template <bool kPairViscosity>
 void System::uniform_fluid_forces() {
   ParticleSet& p = particles_;
   const Index n = static_cast<Index>(p.size());
@@ -177,8 +179,13 @@ void System::uniform_fluid_forces() {
   const Real image_bound = h * kImageBoundSlack;  // metres
   const SpikyKernel spiky = spiky_;
   const ViscosityKernel viscosity = viscosity_;
-  const Real mu = materials_.front().viscosity;  // the pair mean of one shared value
-  const bool viscous = mu > 0;
+  const Real mu = materials_.front().viscosity;  // the pair mean of one shared value (kPairViscosity: unused)
+  bool viscous = mu > 0;
+  if (kPairViscosity) {
+    force_viscosity_.resize(n);
+    for (const MaterialInfo& m : materials_) viscous = viscous || m.viscosity > 0;
+  }
+  const Real* mu_of = force_viscosity_.data();
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
@@ -195,10 +202,12 @@ void System::uniform_fluid_forces() {
       const Real q = p.mass[i] / p.density[i];
       in[i] = {p.position[i].x() * scale, p.position[i].y() * scale, p.position[i].z() * scale,
                p.velocity_eval[i].x(), p.velocity_eval[i].y(), p.velocity_eval[i].z(), q, pressure[i] * q};
+      if (kPairViscosity) force_viscosity_[i] = materials_[p.material[i]].viscosity;
     }
 #pragma omp barrier
     for (Index i = first; i < last; ++i) {
       const ForceInput& own = in[i];
+      const Real mu_i = kPairViscosity ? mu_of[i] : mu;
       const Real pi = pressure[i], rhoi = p.density[i];
       WallList near;
       const int walls = walls_near(i, near);
@@ -212,12 +221,15 @@ void System::uniform_fluid_forces() {
       // -grad W_spiky = (3 c (h - r)^2 / r) rij; lap W_visc = 45 / (pi h^6) (h - r), times mu.
       const __m256d vgc = _mm256_set1_pd(-spiky.gradient_coefficient), vzero = _mm256_setzero_pd();
       const __m256d vlc = _mm256_set1_pd(viscous ? mu * viscosity.laplacian_coefficient : 0.0);
+      const __m256d vmu_i = _mm256_set1_pd(mu_i), half = _mm256_set1_pd(0.5);
+      const __m256d vlap = _mm256_set1_pd(viscosity.laplacian_coefficient);
       __m256d ax = vzero, ay = vzero, az = vzero;
       // One pair term per lane where `keep` and r < h (rij = x_i - x_j, r = |rij|, metres). The
       // padding lanes (i itself) give r = 0: there the gradient is zero, as in
       // SpikyKernel::gradient, and so is v_j - v_i.
+      // lc: mu lap W_visc / (h - r), the pair's viscosity times the kernel's coefficient.
       auto add = [&](__m256d rx, __m256d ry, __m256d rz, __m256d vx, __m256d vy, __m256d vz, __m256d qj,
-                     __m256d pqj, __m256d keep) {
+                     __m256d pqj, __m256d keep, __m256d lc) {
         const __m256d r2 =
             _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
         const __m256d r = _mm256_sqrt_pd(r2);
@@ -230,7 +242,7 @@ void System::uniform_fluid_forces() {
         const __m256d g = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(vpi, q), _mm256_and_pd(pqj, inside)), gf);
         __m256d tx = _mm256_mul_pd(g, rx), ty = _mm256_mul_pd(g, ry), tz = _mm256_mul_pd(g, rz);
         if (viscous) {
-          const __m256d v = _mm256_mul_pd(_mm256_mul_pd(vlc, d), q);
+          const __m256d v = _mm256_mul_pd(_mm256_mul_pd(lc, d), q);
           tx = _mm256_add_pd(tx, _mm256_mul_pd(v, _mm256_sub_pd(vx, vvxi)));
           ty = _mm256_add_pd(ty, _mm256_mul_pd(v, _mm256_sub_pd(vy, vvyi)));
           tz = _mm256_add_pd(tz, _mm256_mul_pd(v, _mm256_sub_pd(vz, vvzi)));
@@ -248,8 +260,13 @@ void System::uniform_fluid_forces() {
                    _mm256_load_pd(&in[q.j[3]].x), c);
         transpose4(_mm256_load_pd(&in[q.j[0]].vy), _mm256_load_pd(&in[q.j[1]].vy), _mm256_load_pd(&in[q.j[2]].vy),
                    _mm256_load_pd(&in[q.j[3]].vy), c + 4);
+        __m256d lc = vlc;
+        if (kPairViscosity && viscous) {  // ((mu_i + mu_j) / 2) times the coefficient
+          const __m256d mu_j = _mm256_setr_pd(mu_of[q.j[0]], mu_of[q.j[1]], mu_of[q.j[2]], mu_of[q.j[3]]);
+          lc = _mm256_mul_pd(_mm256_mul_pd(half, _mm256_add_pd(vmu_i, mu_j)), vlap);
+        }
         add(_mm256_sub_pd(vxi, c[0]), _mm256_sub_pd(vyi, c[1]), _mm256_sub_pd(vzi, c[2]), c[3], c[4], c[5], c[6], c[7],
-            q.live);
+            q.live, lc);
         for (int w = 0; w < walls; ++w) {  // mirror images of the four across the walls near i
           const WallLanes& wl = wall_lanes[w];
           const __m256d dj = wl.distance(c[0], c[1], c[2]);
@@ -264,15 +281,17 @@ void System::uniform_fluid_forces() {
           const __m256d ry = _mm256_sub_pd(vyi, _mm256_sub_pd(c[1], _mm256_mul_pd(t, wl.ny)));
           const __m256d rz = _mm256_sub_pd(vzi, _mm256_sub_pd(c[2], _mm256_mul_pd(t, wl.nz)));
           add(rx, ry, rz, _mm256_sub_pd(c[3], _mm256_mul_pd(u, wl.nx)), _mm256_sub_pd(c[4], _mm256_mul_pd(u, wl.ny)),
-              _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep);
+              _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep, lc);
         }
       }
       Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
-      add_own_image_forces(i, near, walls, pi, mu, sum);
+      add_own_image_forces(i, near, walls, pi, mu_i, sum);
       p.acceleration[i] = fluid_acceleration(i, sum / rhoi, box_walls);
     }
   }
 }
+template void System::uniform_fluid_forces<false>();
+template void System::uniform_fluid_forces<true>();
 
 // The moment traces of compute_pressure_corrections (fluids/pressure_correction.cpp) where
 // every material takes part in pressure, four neighbours (and their mirror images) at a

@@ -478,7 +478,7 @@ void warn_if_past_step_limit(const System& system) {
 
 // solver.fluid_precision "single" where the scalar force pass runs changes nothing: say so.
 void warn_if_precision_unused(const System& system) {
-  if (!system.scene().solver.single_precision_forces || system.vectorised_force_pass()) return;
+  if (!system.scene().solver.single_precision_forces || system.single_precision_forces_apply()) return;
   std::fprintf(stderr,
                "sph: warning: solver.fluid_precision \"single\" has no effect on this scene: it applies to the "
                "vectorised force pass, which needs every material in SPH pressure with one viscosity (and an AVX2 "

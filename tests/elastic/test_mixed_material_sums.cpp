@@ -1,8 +1,9 @@
-// The density the system computes, against a direct sum over every particle and its mirror
-// images: mass-weighted in a fluid-only scene (Muller 2003 eq. 3), a number density where a
-// solid takes part in pressure (rho_i = m_i sum_j W_ij, Solenthaler and Pajarola 2008).
-// Whichever pass computes it (the vectorised one in AVX2 builds, the scalar one otherwise),
-// the sum must be that formula.
+// The SPH sums where materials differ. The density, against a direct sum over every particle
+// and its mirror images: mass-weighted in a fluid-only scene (Muller 2003 eq. 3), a number
+// density where a solid takes part in pressure (rho_i = m_i sum_j W_ij, Solenthaler and
+// Pajarola 2008). The viscous force between two fluids of different viscosities: each pair
+// takes their mean. Whichever pass computes them (the vectorised ones in AVX2 builds, the
+// scalar ones otherwise), the sums must be those formulas.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -87,6 +88,57 @@ TEST(Density, WithASolidInPressureIsTheNumberDensityWithMirrorImages) {
   // The heavier water next to the lighter jelly: the mass-weighted sum differs by up to 2%
   // here (measured), far beyond the bound, so this tells the two apart.
   expect_direct_densities(scene, true);
+}
+
+// Two blocks of fluid side by side, sliding past each other along y at +-0.5 m/s, no gravity,
+// walls far away; the left block's viscosity mu_left, the right one's mu_right.
+nlohmann::json shear_scene(Real mu_left, Real mu_right) {
+  auto fluid = [](Real mu) {
+    return nlohmann::json{{"kind", "fluid"}, {"rest_density", 1000}, {"stiffness", 50}, {"viscosity", mu}};
+  };
+  auto block = [](const char* name, const char* material, Real x0, Real vy) {
+    return nlohmann::json{{"name", name},
+                          {"material", material},
+                          {"spacing", 0.01},
+                          {"jitter", 0.2},
+                          {"velocity", {0, vy, 0}},
+                          {"shape", {{"type", "box"}, {"min", {x0, 0, 0}}, {"max", {x0 + 0.05, 0.06, 0.05}}}}};
+  };
+  return {{"name", "shear"},
+          {"units", {{"length", "m"}, {"sim_scale", 1}}},
+          {"solver",
+           {{"dt", 1e-4}, {"steps", 1}, {"gravity", {0, 0, 0}}, {"smoothing_radius", 0.02},
+            {"particle_radius", 0.005}}},
+          {"domain", {{"min", {-1, -1, -1}}, {"max", {1, 1, 1}}, {"mirror", false}}},
+          {"materials", {{"left", fluid(mu_left)}, {"right", fluid(mu_right)}}},
+          {"bodies", {block("a", "left", 0, 0.5), block("b", "right", 0.05, -0.5)}}};
+}
+
+// Each block moves as one, so only pairs across the two blocks have a relative velocity, and
+// with pair means their viscosity is (mu_left + mu_right) / 2 whatever the two are: the first
+// step's accelerations equal those of the scene with that mean for both blocks (one
+// viscosity, the other pass), to the bit, as the mean of 0.5 and 5 is exactly 2.75.
+TEST(Viscosity, EachPairTakesTheMeanOfTwoMaterialsViscosities) {
+  std::unique_ptr<System> mixed = make_system(shear_scene(0.5, 5.0));
+  std::unique_ptr<System> mean = make_system(shear_scene(2.75, 2.75));
+  mixed->step();
+  mean->step();
+  const ParticleSet &a = mixed->particles(), &b = mean->particles();
+  ASSERT_EQ(a.size(), b.size());
+  Real shear = 0;  // the largest y acceleration: the viscous drag across the blocks
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]);
+    EXPECT_EQ(a.acceleration[i], b.acceleration[i]) << "particle " << a.id[i];
+    shear = std::max(shear, std::abs(a.acceleration[i].y()));
+  }
+  EXPECT_GT(shear, 1.0);  // the drag is there (m/s^2)
+  // A mistake that kept one viscosity per particle would differ: the right block's own value.
+  std::unique_ptr<System> own = make_system(shear_scene(5.0, 5.0));
+  own->step();
+  Real differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    differ = std::max(differ, (a.acceleration[i] - own->particles().acceleration[i]).norm());
+  EXPECT_GT(differ, 0.1 * shear);
 }
 
 }  // namespace
