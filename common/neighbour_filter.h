@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <utility>
+#include <vector>
 
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -156,22 +157,48 @@ inline std::pair<Index, Index> balanced_particles(const std::uint32_t* offset, I
   return {std::min<Index>(n, first * size), std::min<Index>(n, last * size)};
 }
 
+// Where each thread's run of particles starts, set by a caller that weighs the particles'
+// work itself (threads + 1 entries, each a whole number of kFilterChunk chunks but the last,
+// n): the passes that take it give every thread the same particles.
+struct ThreadShares {
+  std::vector<Index> start;
+  // This thread's particles [first, last), inside an OpenMP parallel region; false where the
+  // region has another thread count than the shares were set for.
+  bool of_this_thread(Index& first, Index& last) const {
+    const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+    if (start.size() != static_cast<std::size_t>(threads) + 1) return false;
+    first = start[thread], last = start[thread + 1];
+    return true;
+  }
+};
+
+// This thread's run of chunks (of kFilterChunk particles) in for_each_row: from `shares`
+// where given and set for this region, else balanced by the rows' entries.
+inline std::pair<Index, Index> for_each_row_chunks(bool filter, const NeighbourList& candidates, Index n,
+                                                   const NeighbourList& out, const ThreadShares* shares) {
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  Index first = 0, last = 0;
+  if (shares && shares->of_this_thread(first, last)) return {first / kChunk, (last + kChunk - 1) / kChunk};
+  return balanced_run((filter ? candidates : out).offset.data(), n, kChunk);
+}
+
 // The particles for_each_row gives this thread's body (the same arguments).
 inline std::pair<Index, Index> for_each_row_particles(bool filter, const NeighbourList& candidates, Index n,
-                                                      const NeighbourList& out) {
-  return balanced_particles((filter ? candidates : out).offset.data(), n, NeighbourList::kFilterChunk);
+                                                      const NeighbourList& out, const ThreadShares* shares = nullptr) {
+  const auto [first, last] = for_each_row_chunks(filter, candidates, n, out, shares);
+  return {std::min<Index>(n, first * NeighbourList::kFilterChunk), std::min<Index>(n, last * NeighbourList::kFilterChunk)};
 }
 
 // Inside an OpenMP parallel region: body(i) for every particle i < n, chunk by chunk
-// (kFilterChunk particles; each thread takes a balanced run of them, balanced_share_start),
-// with row i of `out` first filtered from `candidates` when `filter`, then a barrier. Each
-// chunk fills only its own part of `out`, so the list does not depend on the schedule.
+// (kFilterChunk particles; each thread takes a run of them: from `shares` where given,
+// else balanced by the rows' entries, balanced_share_start), with row i of `out` first
+// filtered from `candidates` when `filter`, then a barrier. Each chunk fills only its own
+// part of `out`, so the list does not depend on the schedule.
 template <class Body>
 void for_each_row(bool filter, const NeighbourList& candidates, const Real* packed, Real radius2, Index n,
-                  NeighbourList& out, Body&& body) {
+                  NeighbourList& out, const ThreadShares* shares, Body&& body) {
   constexpr Index kChunk = NeighbourList::kFilterChunk;
-  const NeighbourList& rows = filter ? candidates : out;  // whose row starts weigh the shares
-  const auto [first, last] = balanced_run(rows.offset.data(), n, kChunk);
+  const auto [first, last] = for_each_row_chunks(filter, candidates, n, out, shares);
   for (Index chunk = first; chunk < last; ++chunk) {
     const Index end = std::min<Index>(n, (chunk + 1) * kChunk);
     std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;

@@ -512,7 +512,7 @@ void filter_neighbour_list(const NeighbourList& candidates, const std::vector<Ve
       const Vec3& x = positions[j];
       packed[4 * j] = x.x(), packed[4 * j + 1] = x.y(), packed[4 * j + 2] = x.z(), packed[4 * j + 3] = 0;
     }
-    neighbour_filter::for_each_row(true, candidates, packed, radius2, n, out, [](Index) {});
+    neighbour_filter::for_each_row(true, candidates, packed, radius2, n, out, nullptr, [](Index) {});
   }
 }
 

@@ -108,6 +108,7 @@ void System::update_neighbourhoods(bool may_reorder) {
     }
     // This step's rows are filtered after the rebuild: their storage stages its rows.
     skin_lists_.rebuild(hash_, particles_.position, &neighbours_.index);
+    set_thread_shares();
   }
   // The density pass (compute_density_pressure, which runs where pressure is active)
   // filters each row as it sums it.
@@ -332,15 +333,16 @@ void System::density_pressure_pass() {
   };
   DensityInput* in = density_input_.data();
   const Real* packed = reinterpret_cast<const Real*>(in);
+  const neighbour_filter::ThreadShares* shares = this_step_shares();
 #pragma omp parallel
   {
     if (filter) {
-      const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_);
+      const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_, shares);
       for (Index i = first; i < last; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
 #pragma omp barrier
     }
     // Every row is filtered (extensions may read it), also where i is not in pressure.
-    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, density_pressure_of);
+    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, shares, density_pressure_of);
   }
 }
 
@@ -374,11 +376,49 @@ void System::compute_forces() {
   colliders_.apply(p, dt());
 }
 
+void System::set_thread_shares() {
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  const Index n = static_cast<Index>(particles_.size());
+  const int threads = omp_get_max_threads();
+  const NeighbourList& candidates = skin_lists_.candidates();
+  const Index chunks = (n + kChunk - 1) / kChunk;
+  chunk_work_.resize(chunks);
+  const std::array<WallPlane, 6> walls = walls_.planes(time_);
+  const Real h_scene = smoothing_radius() / sim_scale();
+  const bool mirror = scene_.domain.mirror;
+#pragma omp parallel for schedule(static) if (n > 4096)
+  for (Index chunk = 0; chunk < chunks; ++chunk) {
+    double work = 0;
+    for (Index i = chunk * kChunk; i < std::min(n, (chunk + 1) * kChunk); ++i) {
+      int near = 0;
+      if (mirror)
+        for (const WallPlane& w : walls) near += w.distance(particles_.position[i]) < h_scene;
+      work += static_cast<double>(candidates.offset[i + 1] - candidates.offset[i]) * (1 + near);
+    }
+    chunk_work_[chunk] = work;
+  }
+  double total = 0;
+  for (const double w : chunk_work_) total += w;
+  // Thread t starts at the first chunk whose preceding work reaches t / threads of the total.
+  thread_shares_.start.assign(threads + 1, n);
+  thread_shares_.start[0] = 0;
+  double before = 0;
+  int thread = 1;
+  for (Index chunk = 0; chunk < chunks && thread < threads; ++chunk) {
+    while (thread < threads && before >= total * thread / threads) thread_shares_.start[thread++] = chunk * kChunk;
+    before += chunk_work_[chunk];
+  }
+}
+
 // This thread's run of particles in the leapfrog: the run it summed forces for where there
-// are neighbour lists (neighbour_filter::balanced_run), whose accelerations and positions
-// its core then holds; an even split otherwise.
+// are neighbour lists (thread_shares_, or neighbour_filter::balanced_run), whose
+// accelerations and positions its core then holds; an even split otherwise.
 std::pair<Index, Index> System::thread_run() const {
   const Index n = static_cast<Index>(particles_.size());
+  Index first = 0, last = 0;
+  const neighbour_filter::ThreadShares* shares = this_step_shares();
+  if (n > 0 && neighbours_.offset.size() == particles_.size() + 1 && shares && shares->of_this_thread(first, last))
+    return {first, last};
   if (n > 0 && neighbours_.offset.size() == particles_.size() + 1)
     return neighbour_filter::balanced_run(neighbours_.offset.data(), n, 1);
   const int threads = omp_get_num_threads(), thread = omp_get_thread_num();

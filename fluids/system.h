@@ -11,6 +11,7 @@
 
 #include "common/colliders.h"
 #include "common/kernels.h"
+#include "common/neighbour_filter.h"
 #include "common/particles.h"
 #include "common/random.h"
 #include "common/scene.h"
@@ -131,6 +132,18 @@ class System {
   void update_neighbourhoods(bool may_reorder);
   void reorder_particles();
   std::pair<Index, Index> thread_run() const;  // inside a parallel region
+  // Sets thread_shares_ after a rebuild of the candidates: each thread's run of whole chunks
+  // of particles, balanced by the work of their sums (a candidate each, and one more for
+  // each mirror wall within h: the passes sum the wall images of every neighbour again).
+  // Every neighbour pass and the leapfrog then give a thread the same particles until the
+  // next rebuild.
+  void set_thread_shares();
+  // thread_shares_ where they were set for the present particles; else nullptr (the passes
+  // then balance by the rows' entries).
+  const neighbour_filter::ThreadShares* this_step_shares() const {
+    const bool set = !thread_shares_.start.empty() && thread_shares_.start.back() == static_cast<Index>(particles_.size());
+    return set ? &thread_shares_ : nullptr;
+  }
   // The walls within h of a particle under the mirror boundary: pointers into wall_planes_
   // (left uninitialised, so a scene without the mirror boundary pays nothing for the list).
   struct WallList {
@@ -278,6 +291,8 @@ class System {
     SkinNeighbourLists::Displacements displacements;
   } moved_;
   std::vector<bool> material_present_;  // at the start or from an emitter
+  neighbour_filter::ThreadShares thread_shares_;  // set_thread_shares
+  std::vector<double> chunk_work_;                // set_thread_shares: work per chunk
   // The adaptive step's limits by name (StepLimit::what), built once.
   struct LimitNames {
     std::vector<std::string> sound_speed, viscosity, collider;  // per material, per collider

@@ -95,15 +95,16 @@ void System::uniform_fluid_density() {
   DensityInput* in = density_input_.data();
   static_assert(sizeof(DensityInput) == 4 * sizeof(Real), "filter_row reads x, y, z of particle j at 4j");
   const Real* packed = reinterpret_cast<const Real*>(in);
+  const neighbour_filter::ThreadShares* shares = this_step_shares();
 #pragma omp parallel
   {
     {
-      const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_);
+      const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_, shares);
       for (Index i = first; i < last; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
     }
 #pragma omp barrier
     // Each particle writes only its own slots.
-    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, [&](Index i) {
+    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, shares, [&](Index i) {
       const Vec3& xi = p.position[i];
       WallList near;
       const int walls = walls_near(i, near);
@@ -197,7 +198,7 @@ void System::uniform_fluid_forces() {
   {
     // Each particle writes only its own slots; each thread takes the same balanced run of
     // particles every step (neighbour_filter::balanced_share_start), and packs their inputs.
-    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+    const auto [first, last] = thread_run();
     for (Index i = first; i < last; ++i) {
       const Real q = p.mass[i] / p.density[i];
       in[i] = {p.position[i].x() * scale, p.position[i].y() * scale, p.position[i].z() * scale,
@@ -310,7 +311,7 @@ void System::uniform_pressure_corrections() {
   VolumeInput* in = correction_input_.data();
 #pragma omp parallel
   {
-    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);
+    const auto [first, last] = thread_run();
     for (Index i = first; i < last; ++i)
       in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i] / p.density[i]};
 #pragma omp barrier

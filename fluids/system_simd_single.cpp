@@ -104,7 +104,7 @@ void System::uniform_fluid_forces_single() {
   const Real* pressure = force_pressure();
 #pragma omp parallel
   {
-    const auto [first, last] = neighbour_filter::balanced_run(offset, n, 1);  // (and packs their inputs)
+    const auto [first, last] = thread_run();  // (and packs their inputs)
     for (Index i = first; i < last; ++i) {
       const Vec3 &x = p.position[i], &v = p.velocity_eval[i];
       in[i] = {static_cast<float>(x.x()), static_cast<float>(x.y()),  static_cast<float>(x.z()),
