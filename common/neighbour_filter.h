@@ -178,15 +178,18 @@ inline std::pair<Index, Index> for_each_row_chunks(bool filter, const NeighbourL
                                                    const NeighbourList& out, const ThreadShares* shares) {
   constexpr Index kChunk = NeighbourList::kFilterChunk;
   Index first = 0, last = 0;
-  if (shares && shares->of_this_thread(first, last)) return {first / kChunk, (last + kChunk - 1) / kChunk};
+  // (Rounded up: a share starts on a chunk, or is empty at n.)
+  auto chunk_at = [&](Index particle) { return (particle + kChunk - 1) / kChunk; };
+  if (shares && shares->of_this_thread(first, last)) return {chunk_at(first), chunk_at(last)};
   return balanced_run((filter ? candidates : out).offset.data(), n, kChunk);
 }
 
 // The particles for_each_row gives this thread's body (the same arguments).
 inline std::pair<Index, Index> for_each_row_particles(bool filter, const NeighbourList& candidates, Index n,
                                                       const NeighbourList& out, const ThreadShares* shares = nullptr) {
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
   const auto [first, last] = for_each_row_chunks(filter, candidates, n, out, shares);
-  return {std::min<Index>(n, first * NeighbourList::kFilterChunk), std::min<Index>(n, last * NeighbourList::kFilterChunk)};
+  return {std::min<Index>(n, first * kChunk), std::min<Index>(n, last * kChunk)};
 }
 
 // Inside an OpenMP parallel region: body(i) for every particle i < n, chunk by chunk

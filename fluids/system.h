@@ -141,8 +141,8 @@ class System {
   // thread_shares_ where they were set for the present particles; else nullptr (the passes
   // then balance by the rows' entries).
   const neighbour_filter::ThreadShares* this_step_shares() const {
-    const bool set = !thread_shares_.start.empty() && thread_shares_.start.back() == static_cast<Index>(particles_.size());
-    return set ? &thread_shares_ : nullptr;
+    const std::vector<Index>& start = thread_shares_.start;
+    return !start.empty() && start.back() == static_cast<Index>(particles_.size()) ? &thread_shares_ : nullptr;
   }
   // The walls within h of a particle under the mirror boundary: pointers into wall_planes_
   // (left uninitialised, so a scene without the mirror boundary pays nothing for the list).

@@ -820,5 +820,39 @@ TEST(BalancedShares, ConsecutiveRunsWithEqualShareOfTheEntries) {
   EXPECT_EQ(neighbour_filter::balanced_share_start(offset.data(), n, 1, 1, 2), 194);
 }
 
+// Shares a caller set (ThreadShares): each thread of a region with their thread count gets its
+// own run of chunks, an empty share at n none (n not a whole number of chunks: that last
+// chunk belongs to the share that ends at n); a region with another thread count falls back
+// to the entries' balance. Either way every chunk goes to exactly one thread.
+TEST(BalancedShares, SetSharesGiveEachChunkToOneThread) {
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  const Index n = 2 * kChunk + 88;  // three chunks, the last partial
+  NeighbourList rows;
+  rows.offset.resize(n + 1);
+  for (Index i = 0; i <= n; ++i) rows.offset[i] = static_cast<std::uint32_t>(3 * i);
+  neighbour_filter::ThreadShares shares;
+  shares.start = {0, kChunk, n, n};  // for 3 threads: one chunk, two, none
+  for (int threads : {3, 2}) {
+    std::vector<int> owner(3, 0);
+    std::vector<std::pair<Index, Index>> runs(threads);
+    int team = 0;
+#pragma omp parallel num_threads(threads)
+    {
+      runs[omp_get_thread_num()] = neighbour_filter::for_each_row_chunks(true, rows, n, rows, &shares);
+#pragma omp single
+      team = omp_get_num_threads();
+    }
+    ASSERT_EQ(team, threads);
+    for (const auto& [first, last] : runs)
+      for (Index chunk = first; chunk < last; ++chunk) ++owner[chunk];
+    EXPECT_EQ(owner, std::vector<int>(3, 1)) << threads << " threads";
+    if (threads == 3) {
+      EXPECT_EQ(runs[0], std::make_pair(Index{0}, Index{1}));
+      EXPECT_EQ(runs[1], std::make_pair(Index{1}, Index{3}));
+      EXPECT_EQ(runs[2].first, runs[2].second);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sph
