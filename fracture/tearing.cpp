@@ -381,8 +381,9 @@ void Tearing::update_topology(System& system) {
   for (auto& d : pending_) growing_.push_back(std::move(d));
   pending_.clear();
 
-  // Each disk finds its increments on its own (in parallel); then they add up in disk order
-  // before A changes, and the particles each disk reached are marked as opening.
+  // Each disk finds its increments on its own (in parallel from two disks on: a disk's search
+  // costs more than waking the team, and a tear grows a handful at a time); then they add up
+  // in disk order before A changes, and the particles each disk reached are marked as opening.
   const Index disks = static_cast<Index>(growing_.size());
   const long step = system.step_count();
   // (Member scratch, cleared: a step allocates nothing unless its disks find more pairs
@@ -393,7 +394,7 @@ void Tearing::update_topology(System& system) {
   first.assign(disks + 1, 0);
   if (grow_results_.size() < static_cast<std::size_t>(disks)) grow_results_.resize(disks);
   if (grow_scratch_.size() < static_cast<std::size_t>(omp_get_max_threads())) grow_scratch_.resize(omp_get_max_threads());
-#pragma omp parallel for schedule(dynamic, 1) if (disks > 8)
+#pragma omp parallel for schedule(dynamic, 1) if (disks > 1)
   for (Index k = 0; k < disks; ++k) grow(system, growing_[k], grow_results_[k], grow_scratch_[omp_get_thread_num()]);
   for (Index k = 0; k < disks; ++k) {
     first[k] = increments.size();

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <fstream>
+#include <iterator>
+
 #include "cli_helpers.h"
 
 namespace sph::test {
@@ -59,6 +63,23 @@ TEST(Determinism, JellyInPoolIsBitwiseEqualWithOneAndTwoThreads) {
   const auto two = run_into(dir, "threads2", scene, 2, args);
   ASSERT_TRUE(fs::exists(one / "frames/frame_000002.vtp"));
   expect_bitwise_equal(one, two);
+}
+
+// Tearing: the disks find their pairs on their own (in parallel), and their increments add
+// up in disk order, so a tear that breaks pairs and leaves a piece hanging gives the same
+// bits (and the same breaks) with 1 and 2 threads.
+TEST(Determinism, TearIsBitwiseEqualWithOneAndTwoThreads) {
+  TempDir dir("determinism_tear");
+  const std::string scene = "scenes/tearing/hanging_thread.json", args = "--steps 300 --every 150";
+  const auto one = run_into(dir, "threads1", scene, 1, args);
+  const auto two = run_into(dir, "threads2", scene, 2, args);
+  ASSERT_TRUE(fs::exists(one / "frames/frame_000002.vtp"));
+  expect_bitwise_equal(one, two);
+  std::ifstream a(one / "breaks.csv"), b(two / "breaks.csv");
+  const std::string breaks_one((std::istreambuf_iterator<char>(a)), {});
+  const std::string breaks_two((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_GT(std::count(breaks_one.begin(), breaks_one.end(), '\n'), 10);  // the tear happened
+  EXPECT_EQ(breaks_one, breaks_two);
 }
 
 // The pressure gradient's renormalisation sums each particle's moment over its own row in
