@@ -212,6 +212,9 @@ MemoryUsage System::memory_usage() const {
   neighbours_.add_memory_usage("neighbours.within_h", out);
   out.add("fluid_passes.force_input", force_input_);
   out.add("fluid_passes.force_input", force_input_single_);
+  out.add("fluid_passes.force_input", force_viscosity_);
+  out.add("fluid_passes.thread_shares", thread_shares_.start);
+  out.add("fluid_passes.thread_shares", chunk_work_);
   out.add("fluid_passes.density_input", density_input_);
   out.add("fluid_passes.pressure_correction", force_pressure_);
   out.add("fluid_passes.pressure_correction", correction_input_);
