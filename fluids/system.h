@@ -135,8 +135,8 @@ class System {
   // Sets thread_shares_ after a rebuild of the candidates: each thread's run of whole chunks
   // of particles, balanced by the work of their sums (a candidate each, and one more for
   // each mirror wall within h: the passes sum the wall images of every neighbour again).
-  // Every neighbour pass and the leapfrog then give a thread the same particles until the
-  // next rebuild.
+  // The density passes, the vectorised force passes and the leapfrog then give a thread the
+  // same particles until the next rebuild (the scalar force pass schedules dynamically).
   void set_thread_shares();
   // thread_shares_ where they were set for the present particles; else nullptr (the passes
   // then balance by the rows' entries).

@@ -4,8 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <fstream>
-#include <iterator>
 
 #include "cli_helpers.h"
 
@@ -75,9 +73,7 @@ TEST(Determinism, TearIsBitwiseEqualWithOneAndTwoThreads) {
   const auto two = run_into(dir, "threads2", scene, 2, args);
   ASSERT_TRUE(fs::exists(one / "frames/frame_000002.vtp"));
   expect_bitwise_equal(one, two);
-  std::ifstream a(one / "breaks.csv"), b(two / "breaks.csv");
-  const std::string breaks_one((std::istreambuf_iterator<char>(a)), {});
-  const std::string breaks_two((std::istreambuf_iterator<char>(b)), {});
+  const std::string breaks_one = read_text(one / "breaks.csv"), breaks_two = read_text(two / "breaks.csv");
   EXPECT_GT(std::count(breaks_one.begin(), breaks_one.end(), '\n'), 10);  // the tear happened
   EXPECT_EQ(breaks_one, breaks_two);
 }
