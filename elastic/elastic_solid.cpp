@@ -176,7 +176,9 @@ void ElasticSolid::compute_correction(Index s) {
 // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
 // v_ji, from which corotated::corotated_state forms the gradients.
 void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
-  const Vec4 xi = kin[s].x, vi = kin[s].v, Xi = kin[s].X;
+  // References, not copies: copies went through the stack in halves, and reading them back
+  // whole stalled store forwarding (a quarter of the samples of this function).
+  const Vec4 &xi = kin[s].x, &vi = kin[s].v, &Xi = kin[s].X;
   // The columns of A, C_x and C_v as separate registers: zeroing whole Mat43s compiled to
   // three rep stos, an eighth of this function's time.
   Vec4 a0 = Vec4::Zero(), a1 = Vec4::Zero(), a2 = Vec4::Zero();
