@@ -537,11 +537,22 @@ bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const
   return needs_rebuild(displacements(positions, 0, static_cast<Index>(positions.size())), positions.size());
 }
 
+namespace {
+// A lag of the hash beyond this many candidate radii asks for a rebuild even where no
+// neighbourhood changed: the hash's users (the tearing queries) widen their boxes by it.
+constexpr double kMaxLag = 2;
+}  // namespace
+
 bool SkinNeighbourLists::needs_rebuild(const Displacements& all, std::size_t particles) const {
   if (!built_ || particles != built_at_.size() || all.nan) return true;
-  const Real largest_two = std::sqrt(all.first) + std::sqrt(all.second);
+  const Real largest = std::sqrt(all.first);
+  if (!(largest < kMaxLag * candidate_radius())) return true;
+  const Real skin = skin_ * (1 - kSkinSlack);
+  const Real largest_two = largest + std::sqrt(all.second);
   const Real box_diagonal = all.lo.x() <= all.hi.x() ? (all.hi - all.lo).norm() : 0;
-  return !(std::min(largest_two, box_diagonal) < skin_ * (1 - kSkinSlack));
+  const bool rebuild = !(std::min(largest_two, box_diagonal) < skin);
+  if (!rebuild) lag_ = largest;
+  return rebuild;
 }
 
 void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3>& positions,
@@ -552,6 +563,7 @@ void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3
   build_candidate_list(hash, positions, candidate_radius(), candidates_, staging);
   built_at_ = positions;
   built_ = true;
+  lag_ = 0;
   ++rebuilds_;
 }
 

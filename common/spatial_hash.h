@@ -289,8 +289,9 @@ class SkinNeighbourLists {
   // more (a NaN displacement counts as too large). Two bounds on max |d_i - d_j| are taken,
   // the smaller deciding: the two largest |d| summed, and the diagonal of the box that holds
   // every d (much the smaller where the particles move together: the 16k dam break then
-  // rebuilds 25 times in 300 steps instead of 39). Serial; largest values and boxes do not
-  // depend on the order they are visited in.
+  // rebuilds 25 times in 300 steps instead of 39). A displacement of kMaxLag candidate radii
+  // also asks for a rebuild (the hash's users search within lag() of its positions). Largest
+  // values and boxes do not depend on the order they are visited in.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
   // The same test in parts, for a caller that visits the particles anyway: the two largest
   // squared displacements since the rebuild over particles [first, last) and their box (a
@@ -331,6 +332,10 @@ class SkinNeighbourLists {
     return out;
   }
   bool needs_rebuild(const Displacements& all, std::size_t particles) const;
+  // The largest displacement since the rebuild, as the last needs_rebuild() that found no
+  // rebuild needed measured it (0 after a rebuild): a hash built at the rebuild finds every
+  // particle within this distance of where it held it.
+  Real lag() const { return lag_; }
   // New candidates; `hash` must have been built from `positions`. `staging`: as for
   // build_neighbour_list (the System passes the storage of this step's filtered rows, which
   // are written after the rebuild).
@@ -356,6 +361,7 @@ class SkinNeighbourLists {
   long rebuilds_ = 0;
   NeighbourList candidates_;
   std::vector<Vec3> built_at_;  // positions at the last rebuild
+  mutable Real lag_ = 0;
   static inline const std::vector<Vec3> kNoPositions{};
 };
 

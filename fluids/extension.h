@@ -40,6 +40,10 @@ class Extension {
   // Whether this extension reads the system's neighbour lists (System::neighbours()). A
   // scene whose particles take no part in SPH pressure skips the search unless one does.
   virtual bool needs_neighbours() const { return false; }
+  // Whether it queries the spatial hash (System::hash(), whose positions are within
+  // System::hash_lag() of this step's). Where nothing reads the lists, the hash alone is
+  // built for it, every step: a counting sort, a fraction of a list rebuild.
+  virtual bool needs_hash() const { return false; }
 
   // Step 3 of DESIGN.md: after density and pressure (elastic: rotations, strain, stress).
   virtual void update_state(System&) {}

@@ -110,10 +110,37 @@ void System::update_neighbourhoods(bool may_reorder) {
     skin_lists_.rebuild(hash_, particles_.position, &neighbours_.index);
     set_thread_shares();
   }
+  hash_lag_ = skin_lists_.lag();
   // The density pass (compute_density_pressure, which runs where pressure is active)
   // filters each row as it sums it.
   filter_in_density_ = pressure_active_;
   if (!filter_in_density_) skin_lists_.neighbours(particles_.position, neighbours_);
+}
+
+// Without lists, the hash is rebuilt once a particle has moved the lists' skin from where it
+// holds it (the lag its users search past stays as small as with lists), and then, at most
+// every kReorderEvery steps, the particles are renumbered in its cell order first.
+void System::update_hash() {
+  const Index n = static_cast<Index>(particles_.size());
+  Real lag2 = 0;
+  const bool held = hash_positions_.size() == particles_.size();  // (empty before the first step)
+  if (held) {
+#pragma omp parallel for schedule(static) reduction(max : lag2) if (n > 4096)
+    for (Index i = 0; i < n; ++i) {
+      const Real d2 = (particles_.position[i] - hash_positions_[i]).squaredNorm();
+      lag2 = std::max(lag2, d2 != d2 ? std::numeric_limits<Real>::infinity() : d2);  // NaN: rebuild
+    }
+  }
+  hash_lag_ = std::sqrt(lag2);
+  if (held && hash_lag_ < skin_lists_.skin()) return;
+  if (scene_.solver.spatial_sort && (last_reorder_ < 0 || steps_ - last_reorder_ >= kReorderEvery)) {
+    reorder_particles();
+    last_reorder_ = steps_;
+  } else {
+    hash_.build(particles_.position);
+  }
+  hash_positions_ = particles_.position;
+  hash_lag_ = 0;
 }
 
 // The density passes filter each row of this step's neighbours from the Verlet candidates
@@ -158,7 +185,7 @@ void System::save_state(StateWriter& out) const {
   out(time_), out(dt_), out(dt_prev_), out(allowed_dt_), out(last_limit_.dt), out(last_limit_.what);
   out(steps_), out(emitted_), out(drained_), out(external_work_), out(exchanged_energy_);
   out(last_reorder_), out(times_);
-  out(skin_lists_.built_at()), out(skin_lists_.rebuilds());
+  out(skin_lists_.built_at()), out(skin_lists_.rebuilds()), out(hash_positions_);
   out(extensions_.size());
   for (const auto& e : extensions_) {
     out.section(e->name());
@@ -175,8 +202,9 @@ void System::load_state(StateReader& in) {
   in(last_reorder_), in(times_);
   std::vector<Vec3> built_at;
   long rebuilds = 0;
-  in(built_at), in(rebuilds);
+  in(built_at), in(rebuilds), in(hash_positions_);
   if (!built_at.empty()) hash_.build(built_at);  // the hash the tearing queries saw
+  if (!hash_positions_.empty()) hash_.build(hash_positions_);  // (a scene without lists)
   skin_lists_.restore(hash_, built_at, rebuilds);
   if (!built_at.empty()) skin_lists_.neighbours(particles_.position, neighbours_);
   std::size_t extensions = 0;
@@ -208,6 +236,7 @@ MemoryUsage System::memory_usage() const {
   out.add("handles", anchor_);
   out.add("drains", drain_keep_);
   hash_.add_memory_usage("hash", out);
+  out.add("hash.positions", hash_positions_);
   skin_lists_.add_memory_usage("neighbours.verlet", out);
   neighbours_.add_memory_usage("neighbours.within_h", out);
   out.add("fluid_passes.force_input", force_input_);
@@ -232,11 +261,16 @@ void System::step() {
   }
   // 1. Neighbour lists, all particles (renumbered by cell at the first step and now and then),
   // when anything reads them.
-  bool neighbours_needed = pressure_active_;
-  for (const auto& e : extensions_) neighbours_needed = neighbours_needed || e->needs_neighbours();
+  bool neighbours_needed = pressure_active_, hash_needed = false;
+  for (const auto& e : extensions_) {
+    neighbours_needed = neighbours_needed || e->needs_neighbours();
+    hash_needed = hash_needed || e->needs_hash();
+  }
   if (neighbours_needed) {
     if (last_reorder_ < 0) skin_lists_.invalidate();
     update_neighbourhoods(true);
+  } else if (hash_needed) {
+    update_hash();
   }
   const auto t1 = Clock::now();
   times_.hash += std::chrono::duration<double>(t1 - t0).count();

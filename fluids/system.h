@@ -61,8 +61,11 @@ class System {
   // vectorised too, but stays double).
   bool single_precision_forces_apply() const;
   const std::vector<MaterialInfo>& materials() const { return materials_; }
-  // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()).
+  // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()), or,
+  // in a scene without lists whose extensions need_hash(), of this step.
   const SpatialHash& hash() const { return hash_; }
+  // How far (scene units), at most, a particle is from the position hash() holds for it.
+  Real hash_lag() const { return hash_lag_; }
   // This step's neighbours within h (strictly), indices only, at the positions the step
   // started from; each row in a deterministic order that does not depend on the thread count.
   // Empty (no rows) in a scene where nothing reads them: no SPH pressure, no extension that
@@ -130,6 +133,7 @@ class System {
 
  private:
   void update_neighbourhoods(bool may_reorder);
+  void update_hash();  // the hash alone, from this step's positions
   void reorder_particles();
   std::pair<Index, Index> thread_run() const;  // inside a parallel region
   // Sets thread_shares_ after a rebuild of the candidates: each thread's run of whole chunks
@@ -280,6 +284,8 @@ class System {
   // Skin of the neighbour candidates, as a fraction of h (measured: docs/performance.md).
   static constexpr Real kSkinFraction = 0.2;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)
+  Real hash_lag_ = 0;       // see hash_lag()
+  std::vector<Vec3> hash_positions_;  // where the hash holds the particles (update_hash only)
   // This step's neighbours are left to the density pass to filter from the candidates
   // (update_neighbourhoods sets it where that pass runs).
   bool filter_in_density_ = false;

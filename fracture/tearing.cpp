@@ -291,8 +291,8 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
   // A crossing pair has an end within half its length of the crossing point, so within the
   // disk's extent plus half the longest pair (2.5 h) of the disk: along world axis c the disk
   // reaches k sqrt(1 - a_c^2) from its centre. The hash holds positions from its last
-  // rebuild, which lag by less than the skin of the neighbour lists.
-  const Real margin = 0.5 * kBreakLength * max_support_ / scale + system.skin_lists().skin();
+  // build, which lag by at most hash_lag().
+  const Real margin = 0.5 * kBreakLength * max_support_ / scale + system.hash_lag();
   Vec3 reach;
   for (int c = 0; c < 3; ++c)
     reach[c] = disk.radius / scale * std::sqrt(std::max<Real>(0, 1 - disk.axis[c] * disk.axis[c])) + margin;

@@ -49,7 +49,7 @@ class Tearing : public Extension {
           ParticleMaps maps = {}, CutSchedule schedule = {}, std::vector<std::optional<FibreParams>> fibres = {});
 
   std::string name() const override { return "tearing"; }
-  bool needs_neighbours() const override { return true; }  // the spatial hash finds a disk's pairs
+  bool needs_hash() const override { return true; }  // the spatial hash finds a disk's pairs
   void update_topology(System& system) override;
   void on_particles_changed(const std::vector<Index>& old_to_new, std::size_t new_size) override;
   void add_statistics(const System& system, StatisticsMap& out) const override;

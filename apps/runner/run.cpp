@@ -132,7 +132,9 @@ io::Frame make_frame(const System& s) {
 
 namespace {
 
-constexpr std::uint32_t kCheckpointVersion = 4;  // 2: the adaptive step; 3: elastic lists end per slot; 4: elastic slot records
+// 2: the adaptive step; 3: elastic lists end per slot; 4: elastic slot records; 5: the hash's
+// positions in a scene without neighbour lists
+constexpr std::uint32_t kCheckpointVersion = 5;
 constexpr const char* kCheckpointFile = "checkpoint.bin";
 
 // What run_system keeps between steps besides the system: its outputs so far and its

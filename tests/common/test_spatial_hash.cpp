@@ -738,6 +738,33 @@ TEST(SkinNeighbourLists, ParticlesMovingTogetherNeedNoRebuild) {
   EXPECT_FALSE(verdict_in_parts(x));
 }
 
+// lag(): how far the particles are from the positions of the rebuild (what a hash built
+// then is behind by), as the last check that kept the candidates measured it. A common
+// drift changes no distance, but past two candidate radii it asks for a rebuild all the same,
+// which brings the lag back to 0.
+TEST(SkinNeighbourLists, LagIsTheLargestDisplacementAndIsBoundedByARebuild) {
+  const Real radius = 0.1, skin = 0.03;
+  const auto x0 = random_points(500, Vec3::Constant(0.2), Vec3::Constant(0.8), 35);
+  SkinSetup s(Vec3::Zero(), Vec3::Ones(), radius, skin);
+  s.rebuild(x0);
+  EXPECT_EQ(s.lists.lag(), 0);
+  std::vector<Vec3> x = x0;
+  x[7].x() += 0.4 * skin;
+  ASSERT_FALSE(s.lists.needs_rebuild(x));
+  EXPECT_NEAR(s.lists.lag(), 0.4 * skin, 1e-15);
+  const Real limit = 2 * s.lists.candidate_radius();
+  for (const Real d : {0.5 * limit, 0.99 * limit}) {
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = x0[i] + Vec3(d, 0, 0);
+    ASSERT_FALSE(s.lists.needs_rebuild(x)) << d;
+    EXPECT_NEAR(s.lists.lag(), d, 1e-12) << d;
+  }
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = x0[i] + Vec3(1.01 * limit, 0, 0);
+  EXPECT_TRUE(s.lists.needs_rebuild(x));
+  s.rebuild(x);
+  EXPECT_EQ(s.lists.lag(), 0);
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
+}
+
 TEST(SkinNeighbourLists, ZeroSkinRebuildsEveryTime) {
   const auto x = random_points(500, Vec3::Zero(), Vec3::Ones(), 23);
   SkinSetup s(Vec3::Zero(), Vec3::Ones(), 0.1, 0);

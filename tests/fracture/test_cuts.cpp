@@ -47,6 +47,38 @@ TEST(ScheduledCut, ACleanCutThroughABlockLeavesTwoPieces) {
   EXPECT_EQ(done[0].source, "cut0");
   EXPECT_EQ(done[0].pairs_touched, before);
   EXPECT_EQ(done[0].pairs_broken, before);
+  // Nothing is in SPH pressure: the disks' search builds the hash alone, every step (no lag).
+  EXPECT_EQ(system->skin_lists().rebuilds(), 0);
+  EXPECT_EQ(system->neighbours().offset.size(), 0u);
+  EXPECT_EQ(system->hash_lag(), 0);
+}
+
+// A block in SPH pressure drifting at 2 m/s as one: its particles move together, so the
+// neighbour lists (and the hash the disks search) are not rebuilt, and by the cut the hash
+// holds every particle 1.5 h behind where it is. The disk's search reaches that far past
+// its box (System::hash_lag): the cut still finds every pair across it.
+TEST(ScheduledCut, ACutFindsItsPairsInABodyFarFromWhereTheHashHoldsIt) {
+  nlohmann::json j = block_scene(10, 6, 6);
+  j["materials"]["jelly"]["in_pressure"] = true;
+  j["bodies"][0]["velocity"] = {2, 0, 0};
+  const Real cut_time = 0.015, drift = 2 * cut_time;  // 0.03 m, 1.5 h
+  auto c = cut(Vec3(0.05 + drift, 0.03, 0.03), Vec3(1, 0, 0), 0.2, 1.0);
+  c["time"] = cut_time + 0.5e-4;  // made in step 151 (dt 1e-4)
+  j["cuts"] = {c};
+  auto system = make_system(j);
+  system->step();  // (the first step renumbers the particles and rebuilds)
+  const long rebuilds = system->skin_lists().rebuilds();
+  run_steps(*system, 149);
+  ASSERT_EQ(tearing_of(*system).disks_inserted(), 0);
+  ASSERT_EQ(system->skin_lists().rebuilds(), rebuilds);
+  ASSERT_GT(system->hash_lag(), 1.4 * 0.02);
+  const int before = crossing_pairs(*system, 0.05 + drift).pairs;
+  ASSERT_GT(before, 0);
+  run_steps(*system, 8);
+  EXPECT_EQ(elastic_of(*system).pieces(), 2);
+  const auto done = tearing_of(*system).take_finished();
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].pairs_broken, before);
 }
 
 TEST(ScheduledCut, ASoftCutLeavesPartlyOccludedPairsAcross) {
