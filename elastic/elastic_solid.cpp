@@ -585,14 +585,15 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
   }
   std::sort(touched_slots.begin(), touched_slots.end());
   touched_slots.erase(std::unique(touched_slots.begin(), touched_slots.end()), touched_slots.end());
-  // Each slot writes only its own entries, correction and state, so the order does not matter.
+  // Each slot writes only its own entries, correction and state, and each of the three reads
+  // only the slot's own results of the ones before: one pass, in any order.
   const Index touched = static_cast<Index>(touched_slots.size());
 #pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
-  for (Index k = 0; k < touched; ++k) refresh_entries(touched_slots[k]);
-#pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
-  for (Index k = 0; k < touched; ++k) compute_correction(touched_slots[k]);
-#pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
-  for (Index k = 0; k < touched; ++k) refresh_slot(touched_slots[k]);
+  for (Index k = 0; k < touched; ++k) {
+    refresh_entries(touched_slots[k]);
+    compute_correction(touched_slots[k]);
+    refresh_slot(touched_slots[k]);
+  }
   return dropped;
 }
 

@@ -152,56 +152,65 @@ void Tearing::seed_cracks(const System& system) {
   const Index n = static_cast<Index>(e.slots());
   const long step = system.step_count();
   candidate_.assign(n, 0);
+  const ReferencePairs& pairs = e.pairs();
   long count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : count) if (n > kParallelSlots)
-  for (Index s = 0; s < n; ++s) {
-    const Index i = e.particle(s);
-    // With fibres, the weaker of the two strengths bounds where a crack can start.
-    const Real weakest = fibres_of(i) ? std::min(tau_along_[i], tau_across_[i]) : threshold_[i];
-    if (!std::isfinite(weakest) || opening_until_[i] > step) continue;
-    if (principal_stress_bound(e.stress(s)) > weakest) candidate_[s] = 1, ++count;
+  // One team for the three passes (a team costs more to wake than a barrier to pass).
+#pragma omp parallel if (n > kParallelSlots)
+  {
+#pragma omp for schedule(static) reduction(+ : count)
+    for (Index s = 0; s < n; ++s) {
+      const Index i = e.particle(s);
+      // With fibres, the weaker of the two strengths bounds where a crack can start.
+      const Real weakest = fibres_of(i) ? std::min(tau_along_[i], tau_across_[i]) : threshold_[i];
+      if (!std::isfinite(weakest) || opening_until_[i] > step) continue;
+      if (principal_stress_bound(e.stress(s)) > weakest) candidate_[s] = 1, ++count;
+    }  // (implicit barrier: count is summed)
+    // The exact principal stress of every candidate (the others' is below their threshold,
+    // so they cannot win the comparison below), then each candidate's verdict; both passes
+    // write per slot only, and every seed is decided before any disk exists, so a crack
+    // seeded this step does not take its particle out of its neighbours' comparison.
+    if (count > 0) {
+#pragma omp single
+      {
+        principal_.resize(n);
+        plane_.resize(n);
+        seeds_.assign(n, 0);
+      }  // (implicit barrier)
+#pragma omp for schedule(dynamic, 512)
+      for (Index s = 0; s < n; ++s) {
+        if (!candidate_[s]) continue;
+        const Index i = e.particle(s);
+        CrackPlane& plane = plane_[s];
+        if (fibres_of(i)) {
+          Vec3 direction;
+          principal_[s] = largest_principal_stress(e.stress(s), &direction);
+          // The fibre in the corotated frame, where the stress lives.
+          const Vec3 fibre = e.rotation(s).transpose() * phi_[i];
+          plane = crack_plane(e.stress(s), principal_[s], direction, fibre, tau_along_[i], tau_across_[i]);
+        } else {
+          principal_[s] = largest_principal_stress(e.stress(s));
+          plane.traction = principal_[s];
+          plane.threshold = threshold_[i];
+          plane.ratio = principal_[s] / threshold_[i];
+        }
+      }
+#pragma omp for schedule(dynamic, 512)
+      for (Index s = 0; s < n; ++s) {
+        if (!candidate_[s]) continue;
+        const Index i = e.particle(s);
+        const Real ratio = plane_[s].ratio;
+        bool seeds = ratio > 1;
+        for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s] && seeds; ++k) {
+          const Index t = pairs.other_slot[k], j = e.particle(t);
+          if (!candidate_[t]) continue;
+          const Real other = plane_[t].ratio;
+          if (other > ratio || (other == ratio && p.id[j] < p.id[i])) seeds = false;
+        }
+        seeds_[s] = seeds;
+      }
+    }
   }
   if (count == 0) return;
-  // The exact principal stress of every candidate (the others' is below their threshold, so
-  // they cannot win the comparison below), then each candidate's verdict; both passes write
-  // per slot only, and every seed is decided before any disk exists, so a crack seeded this
-  // step does not take its particle out of its neighbours' comparison.
-  principal_.resize(n);
-  plane_.resize(n);
-#pragma omp parallel for schedule(dynamic, 512) if (n > kParallelSlots)
-  for (Index s = 0; s < n; ++s) {
-    if (!candidate_[s]) continue;
-    const Index i = e.particle(s);
-    CrackPlane& plane = plane_[s];
-    if (fibres_of(i)) {
-      Vec3 direction;
-      principal_[s] = largest_principal_stress(e.stress(s), &direction);
-      // The fibre in the corotated frame, where the stress lives.
-      const Vec3 fibre = e.rotation(s).transpose() * phi_[i];
-      plane = crack_plane(e.stress(s), principal_[s], direction, fibre, tau_along_[i], tau_across_[i]);
-    } else {
-      principal_[s] = largest_principal_stress(e.stress(s));
-      plane.traction = principal_[s];
-      plane.threshold = threshold_[i];
-      plane.ratio = principal_[s] / threshold_[i];
-    }
-  }
-  const ReferencePairs& pairs = e.pairs();
-  seeds_.assign(n, 0);
-#pragma omp parallel for schedule(dynamic, 512) if (n > kParallelSlots)
-  for (Index s = 0; s < n; ++s) {
-    if (!candidate_[s]) continue;
-    const Index i = e.particle(s);
-    const Real ratio = plane_[s].ratio;
-    bool seeds = ratio > 1;
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s] && seeds; ++k) {
-      const Index t = pairs.other_slot[k], j = e.particle(t);
-      if (!candidate_[t]) continue;
-      const Real other = plane_[t].ratio;
-      if (other > ratio || (other == ratio && p.id[j] < p.id[i])) seeds = false;
-    }
-    seeds_[s] = seeds;
-  }
   std::vector<Index> seeds;
   for (Index s = 0; s < n; ++s)
     if (seeds_[s]) seeds.push_back(s);
@@ -320,27 +329,38 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
       candidates.push_back(pk);
     }
   }
+  // Pairs new to the disk are appended past the sorted part of `given` and merged in once at
+  // the end (inserting each in place moved the whole tail: quadratic in a disk's pairs).
+  // The candidates are distinct pairs, so a key found new is not met again this step.
+  const auto sorted_end = static_cast<std::ptrdiff_t>(d.given.size());
   for (Index pk : candidates) {
     const Index s = pairs.pairs[pk].a, t = pairs.pairs[pk].b;
     const Real alpha = disk_opacity(disk, e.current_position(s), e.current_position(t));
     if (!(alpha > 0)) continue;
     const auto key = pair_key(p.id[e.particle(s)], p.id[e.particle(t)]);
-    auto it = std::lower_bound(d.given.begin(), d.given.end(), key,
+    const auto end = d.given.begin() + sorted_end;
+    auto it = std::lower_bound(d.given.begin(), end, key,
                                [](const auto& entry, const auto& k2) { return entry.first < k2; });
-    if (it == d.given.end() || it->first != key) {
-      it = d.given.insert(it, {key, 0});
+    Real* given = nullptr;
+    if (it == end || it->first != key) {
+      d.given.push_back({key, 0});
+      given = &d.given.back().second;
       ++d.pairs_touched;
+    } else {
+      given = &it->second;
     }
     // The particles a growing disk reaches belong to its crack: none seeds another while it
     // is still opening.
     out.opening.push_back(e.particle(s));
     out.opening.push_back(e.particle(t));
     // Each growth step adds only the increase over what this disk already gave the pair.
-    const Real increase = alpha - it->second;
+    const Real increase = alpha - *given;
     if (!(increase > 0)) continue;
-    it->second = alpha;
+    *given = alpha;
     increments.emplace_back(pk, increase);
   }
+  std::sort(d.given.begin() + sorted_end, d.given.end());
+  std::inplace_merge(d.given.begin(), d.given.begin() + sorted_end, d.given.end());
 }
 
 void Tearing::add_memory_usage(MemoryUsage& out) const {
