@@ -144,9 +144,16 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool dist
     if (total > std::numeric_limits<std::uint32_t>::max()) {
       too_many = true;
     } else {
+      // Grown, the list leaves an eighth more, as the filtered rows do, so that rows growing
+      // between rebuilds do not allocate at each one (resize alone would hold just `total`).
+      if (total > out.index.capacity()) out.index.reserve(total + total / 8);
       out.index.resize(total);
-      if (distances) out.distance.resize(total);
-      else out.distance.clear();
+      if (distances) {
+        if (total > out.distance.capacity()) out.distance.reserve(total + total / 8);
+        out.distance.resize(total);
+      } else {
+        out.distance.clear();
+      }
     }
   }  // (implicit barrier)
   if (too_many) return;
