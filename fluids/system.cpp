@@ -267,7 +267,8 @@ void System::step() {
     hash_needed = hash_needed || e->needs_hash();
   }
   if (neighbours_needed) {
-    if (last_reorder_ < 0) skin_lists_.invalidate();
+    // The first step renumbers the particles (where sorting is on), which needs a rebuild.
+    if (last_reorder_ < 0 && scene_.solver.spatial_sort) skin_lists_.invalidate();
     update_neighbourhoods(true);
   } else if (hash_needed) {
     update_hash();

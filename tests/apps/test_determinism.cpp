@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
+
+#include <nlohmann/json.hpp>
 
 #include "cli_helpers.h"
 
@@ -121,7 +124,9 @@ TEST(Determinism, EmitterSceneGivesEqualFramesFromRunToRunAndAcrossThreads) {
 // (the fibrous block, which tears: its disks find pairs through the hash) is bitwise the same
 // either way. The SPH neighbour sums run in particle order, so renumbering changes their
 // rounding (1e-16 relative); a dam break's splash amplifies it, by about 10x per 100 steps:
-// after 100 steps every array is within 1e-6 (pressure, in Pa, the loosest).
+// after 100 steps every array is within 1e-6 (pressure, in Pa, the loosest). The lists are
+// rebuilt as the particles move, whatever their numbering: as often either way, give or take
+// the sorted run's renumbering at its first step (unsorted runs used to rebuild every step).
 TEST(Determinism, SpatialSortingChangesNothingButTheFluidsRounding) {
   TempDir dir("determinism_sort");
   const std::string block = "scenes/tearing/fibrous_block.json", dam = "scenes/fluids/dam_break.json";
@@ -130,6 +135,11 @@ TEST(Determinism, SpatialSortingChangesNothingButTheFluidsRounding) {
   const auto sorted = run_into(dir, "dam_sorted", dam, 2, args), unsorted = run_into(dir, "dam_unsorted", dam, 2, args + off);
   const auto r = run_sph("diff " + sorted.string() + " " + unsorted.string() + " --tol 1e-6");
   EXPECT_EQ(r.exit_code, 0) << r.out;
+  auto rebuilds = [](const fs::path& run) {
+    return nlohmann::json::parse(read_text(run / "summary.json")).at("neighbour_rebuilds").get<long>();
+  };
+  EXPECT_LT(rebuilds(unsorted), 50);  // of 100 steps
+  EXPECT_LE(std::abs(rebuilds(unsorted) - rebuilds(sorted)), 2);
 }
 
 }  // namespace
