@@ -42,7 +42,7 @@ class Extension {
   virtual bool needs_neighbours() const { return false; }
   // Whether it queries the spatial hash (System::hash(), whose positions are within
   // System::hash_lag() of this step's). Where nothing reads the lists, the hash alone is
-  // built for it, every step: a counting sort, a fraction of a list rebuild.
+  // kept for it (a counting sort, redone once a particle has moved the lists' skin).
   virtual bool needs_hash() const { return false; }
 
   // Step 3 of DESIGN.md: after density and pressure (elastic: rotations, strain, stress).

@@ -62,7 +62,7 @@ class System {
   bool single_precision_forces_apply() const;
   const std::vector<MaterialInfo>& materials() const { return materials_; }
   // The hash as of the last neighbour-list rebuild (cells h + skin; see skin_lists()), or,
-  // in a scene without lists whose extensions need_hash(), of this step.
+  // in a scene without lists whose extensions need_hash(), of its own last build.
   const SpatialHash& hash() const { return hash_; }
   // How far (scene units), at most, a particle is from the position hash() holds for it.
   Real hash_lag() const { return hash_lag_; }
@@ -133,7 +133,7 @@ class System {
 
  private:
   void update_neighbourhoods(bool may_reorder);
-  void update_hash();  // the hash alone, from this step's positions
+  void update_hash();  // the hash alone, rebuilt once it lags by the skin
   void reorder_particles();
   std::pair<Index, Index> thread_run() const;  // inside a parallel region
   // Sets thread_shares_ after a rebuild of the candidates: each thread's run of whole chunks
