@@ -57,6 +57,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   // a body it is the particle's own unless materials of different supports share it).
   const Real largest_support = support_.empty() ? 0 : *std::max_element(support_.begin(), support_.end());
   pairs_ = build_reference_pairs(reference_, group, ids, largest_support, std::max(cap, 0), support_);
+  find_common_support();
   const std::size_t n = particle_.size();
   kinematics_.assign(n, SlotKinematics{Vec4::Zero(), Vec4::Zero(), Vec4::Zero()});
   for (std::size_t s = 0; s < n; ++s) kinematics_[s].X << reference_[s], 0;
@@ -132,6 +133,7 @@ void ElasticSolid::refresh_all_entries() {
 
 void ElasticSolid::load_state(StateReader& in) {
   fields(in, *this);
+  find_common_support();
   refresh_all_entries();
 }
 
@@ -174,8 +176,10 @@ void ElasticSolid::compute_correction(Index s) {
 
 // One sweep over slot s's pairs gathers the moment matrix A_i = sum_j m_j W_ij x_ji X_ji^T
 // (Becker 2009 eq. 5) and the sums C_x = sum_j V_j (W'/r) x_ji X_ji^T, C_v likewise with
-// v_ji, from which corotated::corotated_state forms the gradients.
-void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
+// v_ji, from which corotated::corotated_state forms the gradients; and, where tearing asks
+// (kCheck), whether a pair is longer than the break length.
+template <ElasticSolid::BreakCheck kCheck>
+void ElasticSolid::gather_pairs(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
   // References, not copies: copies went through the stack in halves, and reading them back
   // whole stalled store forwarding (a quarter of the samples of this function).
   const Vec4 &xi = kin[s].x, &vi = kin[s].v, &Xi = kin[s].X;
@@ -185,6 +189,7 @@ void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairS
   Vec4 cx0 = Vec4::Zero(), cx1 = Vec4::Zero(), cx2 = Vec4::Zero();
   Vec4 cv0 = Vec4::Zero(), cv1 = Vec4::Zero(), cv2 = Vec4::Zero();
   sums.overstretched = false;
+  Real longest2 = 0;  // kCommonLimit: the longest pair's squared length
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index t = pairs_.other_slot[k];
     const SlotKinematics& other = kin[t];
@@ -192,7 +197,9 @@ void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairS
     const Vec4 xm = entry_weight_[k] * (other.x - xi);
     const Real c = entry_gradient_[k];
     const Vec4 xc = c * (other.x - xi), vc = c * (other.v - vi);
-    if (break_length_ > 0) {
+    if constexpr (kCheck == BreakCheck::kCommonLimit) {
+      longest2 = std::max(longest2, (other.x - xi).squaredNorm());
+    } else if constexpr (kCheck == BreakCheck::kPerPair) {
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
       if ((other.x - xi).squaredNorm() > limit * limit) sums.overstretched = true;
     }
@@ -200,9 +207,28 @@ void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairS
     cx0 += X[0] * xc, cx1 += X[1] * xc, cx2 += X[2] * xc;
     cv0 += X[0] * vc, cv1 += X[1] * vc, cv2 += X[2] * vc;
   }
+  if constexpr (kCheck == BreakCheck::kCommonLimit) {
+    const Real limit = break_length_ * common_support_;
+    sums.overstretched = longest2 > limit * limit;
+  }
   sums.A[0] = a0, sums.A[1] = a1, sums.A[2] = a2;
   sums.Cx[0] = cx0, sums.Cx[1] = cx1, sums.Cx[2] = cx2;
   sums.Cv[0] = cv0, sums.Cv[1] = cv1, sums.Cv[2] = cv2;
+}
+
+void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
+  if (!(break_length_ > 0))
+    gather_pairs<BreakCheck::kNone>(s, kin, sums);
+  else if (common_support_ > 0)
+    gather_pairs<BreakCheck::kCommonLimit>(s, kin, sums);
+  else
+    gather_pairs<BreakCheck::kPerPair>(s, kin, sums);
+}
+
+void ElasticSolid::find_common_support() {
+  common_support_ = support_.empty() ? 0 : support_[0];
+  for (Real h : support_)
+    if (h != common_support_) common_support_ = 0;
 }
 
 namespace {
@@ -798,6 +824,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(volume_);
   permute(mass_);
   permute(support_);
+  find_common_support();
   permute(correction_);
   permute(reference_projector_);
   permute(rotation_);

@@ -143,6 +143,12 @@ class ElasticSolid : public Extension {
     bool overstretched = false;  // a pair longer than the break length
   };
   void gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
+  // How gather checks pair lengths: not at all (no break length), against one limit (every
+  // slot has the same support: the longest pair decides), or pair by pair.
+  enum class BreakCheck { kNone, kCommonLimit, kPerPair };
+  template <BreakCheck kCheck>
+  void gather_pairs(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
+  void find_common_support();  // common_support_ from support_
   // Slots updated together, one per lane of Wide.
 #if defined(__AVX2__)
   using Wide = lanes::Lanes;
@@ -218,6 +224,7 @@ class ElasticSolid : public Extension {
   std::vector<Real> volume_;          // V = m / rho_0
   std::vector<Real> mass_;
   std::vector<Real> support_;         // kernel support radius, metres
+  Real common_support_ = 0;           // the support of every slot, where they share one (else 0)
   std::vector<Mat3> correction_;      // L
   std::vector<Mat3> reference_projector_;  // B L^T, B = sum_j V_j grad_i W_ij X_ji^T (the identity when L = B^-1)
   std::vector<Mat3> rotation_;        // R (also the warm start of the next step)

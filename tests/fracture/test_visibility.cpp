@@ -92,6 +92,30 @@ TEST(Visibility, APairIsDroppedBeyondTwoAndAHalfSupports) {
   }
 }
 
+// Bodies of two spacings have two kernel supports, and each pair is measured against its
+// own (the elastic sweep's check pair by pair, not against one limit for all).
+TEST(Visibility, EachPairIsDroppedBeyondTwoAndAHalfOfItsOwnSupport) {
+  for (const int which : {0, 1})
+    for (const Real stretch : {2.49, 2.51}) {
+      nlohmann::json j = tearable_block(2, 1, 1);
+      j["bodies"].push_back({{"name", "coarse"},
+                             {"material", "jelly"},
+                             {"spacing", 0.02},
+                             {"shape", {{"type", "box"}, {"min", {0.5, 0.5, 0.5}}, {"max", {0.54, 0.52, 0.52}}}}});
+      auto system = make_system(j);
+      ElasticSolid& e = elastic_of(*system);
+      ASSERT_EQ(e.pairs().pairs.size(), 2u);
+      ASSERT_NE(e.pair_support(0), e.pair_support(1));
+      const Real h = e.pair_support(which);
+      ParticleSet& p = system->particles();
+      const Index moved = e.particle(e.pairs().pairs[which].b), other = e.particle(e.pairs().pairs[which].a);
+      p.position[moved] = p.position[other] + Vec3(stretch * h, 0, 0);
+      system->step();
+      EXPECT_EQ(e.live_pairs(), stretch < 2.5 ? 2 : 1) << "pair " << which << " at " << stretch << " h";
+      EXPECT_EQ(e.pair_alive(which), stretch < 2.5);
+    }
+}
+
 TEST(Visibility, ForcesStayAntisymmetricWithPartlyOccludedPairs) {
   auto system = make_system(block_scene(5, 4, 4));
   ElasticSolid& e = elastic_of(*system);
