@@ -289,8 +289,8 @@ class SkinNeighbourLists {
   // more (a NaN displacement counts as too large). Two bounds on max |d_i - d_j| are taken,
   // the smaller deciding: the two largest |d| summed, and the diagonal of the box that holds
   // every d (much the smaller where the particles move together: the 16k dam break then
-  // rebuilds 25 times in 300 steps instead of 39). A displacement of kMaxLag candidate radii
-  // also asks for a rebuild (the hash's users search within lag() of its positions). Largest
+  // rebuilds 25 times in 300 steps instead of 39). A displacement of two candidate radii
+  // (kMaxLag) also asks for a rebuild (the hash's users search within lag() of its positions). Largest
   // values and boxes do not depend on the order they are visited in.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
   // The same test in parts, for a caller that visits the particles anyway: the two largest

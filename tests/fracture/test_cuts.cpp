@@ -2,6 +2,8 @@
 // momentum survives fracture.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "fracture/cut_schedule.h"
 #include "fracture_helpers.h"
 
@@ -47,7 +49,8 @@ TEST(ScheduledCut, ACleanCutThroughABlockLeavesTwoPieces) {
   EXPECT_EQ(done[0].source, "cut0");
   EXPECT_EQ(done[0].pairs_touched, before);
   EXPECT_EQ(done[0].pairs_broken, before);
-  // Nothing is in SPH pressure: the disks' search builds the hash alone, every step (no lag).
+  // Nothing is in SPH pressure: the disks' search builds the hash alone (no lists), and the
+  // block at rest has not moved from where the hash holds it.
   EXPECT_EQ(system->skin_lists().rebuilds(), 0);
   EXPECT_EQ(system->neighbours().offset.size(), 0u);
   EXPECT_EQ(system->hash_lag(), 0);
@@ -72,6 +75,34 @@ TEST(ScheduledCut, ACutFindsItsPairsInABodyFarFromWhereTheHashHoldsIt) {
   ASSERT_EQ(tearing_of(*system).disks_inserted(), 0);
   ASSERT_EQ(system->skin_lists().rebuilds(), rebuilds);
   ASSERT_GT(system->hash_lag(), 1.4 * 0.02);
+  const int before = crossing_pairs(*system, 0.05 + drift).pairs;
+  ASSERT_GT(before, 0);
+  run_steps(*system, 8);
+  EXPECT_EQ(elastic_of(*system).pieces(), 2);
+  const auto done = tearing_of(*system).take_finished();
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].pairs_broken, before);
+}
+
+// The same drift outside SPH pressure: no lists, and the hash alone is rebuilt whenever a
+// particle has moved the skin (0.2 h) from where it holds it, so it never lags by more.
+TEST(ScheduledCut, ACutFindsItsPairsInADriftingBodyOutsidePressure) {
+  nlohmann::json j = block_scene(10, 6, 6);
+  j["bodies"][0]["velocity"] = {2, 0, 0};
+  const Real cut_time = 0.015, drift = 2 * cut_time;
+  auto c = cut(Vec3(0.05 + drift, 0.03, 0.03), Vec3(1, 0, 0), 0.2, 1.0);
+  c["time"] = cut_time + 0.5e-4;
+  j["cuts"] = {c};
+  auto system = make_system(j);
+  const Real skin = 0.2 * 0.02;
+  Real largest_lag = 0;
+  for (int s = 0; s < 150; ++s) {
+    system->step();
+    largest_lag = std::max(largest_lag, system->hash_lag());
+  }
+  EXPECT_EQ(system->skin_lists().rebuilds(), 0);
+  EXPECT_GT(largest_lag, 0.5 * skin);  // it did lag between rebuilds of the hash
+  EXPECT_LT(largest_lag, skin);
   const int before = crossing_pairs(*system, 0.05 + drift).pairs;
   ASSERT_GT(before, 0);
   run_steps(*system, 8);
