@@ -174,14 +174,16 @@ void concatenate_blocks(NeighbourList& out, Index n, Index chunk_size, bool dist
 
 namespace {
 constexpr Index kBuildChunk = 1024;      // rows per chunk of a build
-constexpr std::size_t kChunkSlack = 512;  // entries a chunk asks for beyond its sixteenth more
-// A chunk's request: its rows' entries at the last build, a sixteenth more and kChunkSlack.
-std::size_t chunk_request(std::size_t used) { return used + used / 16 + kChunkSlack; }
+constexpr std::size_t kChunkSlack = 512;  // entries a chunk asks for beyond its eighth more
+// A chunk's request: its rows' entries at the last build, an eighth more and kChunkSlack
+// (an eighth: with the local skin test, rebuilds can lie tens of steps apart, and rows grow
+// between them).
+std::size_t chunk_request(std::size_t used) { return used + used / 8 + kChunkSlack; }
 }  // namespace
 
 std::size_t staging_request(std::size_t entries, Index n) {  // at least the chunks' requests summed
   const std::size_t chunks = (static_cast<std::size_t>(n) + kBuildChunk - 1) / kBuildChunk;
-  return entries + entries / 16 + kChunkSlack * chunks;
+  return entries + entries / 8 + kChunkSlack * chunks;
 }
 
 namespace {
@@ -541,7 +543,7 @@ bool SkinNeighbourLists::needs_rebuild(const std::vector<Vec3>& positions) const
   if (!built_ || positions.size() != built_at_.size()) return true;
   // Serial: the System measures the displacements in its leapfrog's threads instead (the
   // parts' form below) and calls this only when something touched the particles since.
-  return needs_rebuild(displacements(positions, 0, static_cast<Index>(positions.size())), positions.size());
+  return verdict(displacements(positions, 0, static_cast<Index>(positions.size())), positions.size(), &positions);
 }
 
 namespace {
@@ -550,14 +552,20 @@ namespace {
 constexpr double kMaxLag = 2;
 }  // namespace
 
-bool SkinNeighbourLists::needs_rebuild(const Displacements& all, std::size_t particles) const {
+bool SkinNeighbourLists::verdict(const Displacements& all, std::size_t particles,
+                                 const std::vector<Vec3>* positions) const {
   if (!built_ || particles != built_at_.size() || all.nan) return true;
   const Real largest = std::sqrt(all.first);
   if (!(largest < kMaxLag * candidate_radius())) return true;
   const Real skin = skin_ * (1 - kSkinSlack);
   const Real largest_two = largest + std::sqrt(all.second);
   const Real box_diagonal = all.lo.x() <= all.hi.x() ? (all.hi - all.lo).norm() : 0;
-  const bool rebuild = !(std::min(largest_two, box_diagonal) < skin);
+  bool rebuild = !(std::min(largest_two, box_diagonal) < skin);
+  kept_by_local_test_ = false;
+  if (rebuild && positions && skin_ > 0) {
+    rebuild = !local_.holds(built_at_, *positions, radius_, candidate_radius());
+    kept_by_local_test_ = !rebuild;
+  }
   if (!rebuild) lag_ = largest;
   return rebuild;
 }
@@ -570,6 +578,7 @@ void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3
   build_candidate_list(hash, positions, candidate_radius(), candidates_, staging);
   built_at_ = positions;
   built_ = true;
+  local_.prepare(built_at_, candidate_radius());
   lag_ = 0;
   ++rebuilds_;
 }
@@ -577,6 +586,7 @@ void SkinNeighbourLists::rebuild(const SpatialHash& hash, const std::vector<Vec3
 void SkinNeighbourLists::add_memory_usage(const std::string& prefix, MemoryUsage& out) const {
   candidates_.add_memory_usage(prefix + ".candidates", out);
   out.add(prefix + ".built_at", built_at_);
+  out.add(prefix + ".local_test", local_.held_bytes());
 }
 
 void SkinNeighbourLists::restore(const SpatialHash& hash, const std::vector<Vec3>& built_at, long rebuilds) {

@@ -20,6 +20,7 @@
 #include <immintrin.h>
 #endif
 
+#include "common/local_skin_test.h"
 #include "common/memory_usage.h"
 #include "common/types.h"
 
@@ -289,15 +290,17 @@ class SkinNeighbourLists {
   // more (a NaN displacement counts as too large). Two bounds on max |d_i - d_j| are taken,
   // the smaller deciding: the two largest |d| summed, and the diagonal of the box that holds
   // every d (much the smaller where the particles move together: the 16k dam break then
-  // rebuilds 25 times in 300 steps instead of 39). A displacement of two candidate radii
-  // (kMaxLag) also asks for a rebuild (the hash's users search within lag() of its positions). Largest
-  // values and boxes do not depend on the order they are visited in.
+  // rebuilds 25 times in 300 steps instead of 39). Where both bounds reach the skin, the
+  // local test (LocalSkinTest) looks for a pair that really may have come within radius,
+  // cell pair by cell pair: a body stretched or torn apart mostly has none. A displacement of
+  // two candidate radii (kMaxLag) also asks for a rebuild (the hash's users search within
+  // lag() of its positions). The verdict does not depend on the order of the particles.
   bool needs_rebuild(const std::vector<Vec3>& positions) const;
   // The same test in parts, for a caller that visits the particles anyway: the two largest
   // squared displacements since the rebuild over particles [first, last) and their box (a
-  // NaN noted), the parts merged in any order, then the verdict. Gives
+  // NaN noted), the parts merged in any order, then the verdict. With the positions, gives
   // needs_rebuild(positions) exactly when the parts cover every particle (and the
-  // candidates were built for as many).
+  // candidates were built for as many); without, the global bounds alone decide.
   struct Displacements {
     Real first = 0, second = 0;  // the two largest squared displacements
     Vec3 lo = Vec3::Constant(std::numeric_limits<Real>::infinity());  // their box (empty: lo > hi)
@@ -331,11 +334,21 @@ class SkinNeighbourLists {
     for (Index i = first; i < last; ++i) out.add(positions[i] - built_at_[i]);
     return out;
   }
-  bool needs_rebuild(const Displacements& all, std::size_t particles) const;
+  // With `positions` (those the parts were measured at), the local test as well; without,
+  // the two global bounds alone.
+  bool needs_rebuild(const Displacements& all, const std::vector<Vec3>& positions) const {
+    return verdict(all, positions.size(), &positions);
+  }
+  bool needs_rebuild(const Displacements& all, std::size_t particles) const {
+    return verdict(all, particles, nullptr);
+  }
   // The largest displacement since the rebuild, as the last needs_rebuild() that found no
   // rebuild needed measured it (0 after a rebuild): a hash built at the rebuild finds every
   // particle within this distance of where it held it.
   Real lag() const { return lag_; }
+  // Whether the last needs_rebuild() kept the candidates only by the local test (the global
+  // bounds had reached the skin: the particles have moved relative to each other).
+  bool kept_by_local_test() const { return kept_by_local_test_; }
   // New candidates; `hash` must have been built from `positions`. `staging`: as for
   // build_neighbour_list (the System passes the storage of this step's filtered rows, which
   // are written after the rebuild).
@@ -362,6 +375,9 @@ class SkinNeighbourLists {
   NeighbourList candidates_;
   std::vector<Vec3> built_at_;  // positions at the last rebuild
   mutable Real lag_ = 0;
+  mutable bool kept_by_local_test_ = false;
+  LocalSkinTest local_;  // (bins built_at_ at each rebuild)
+  bool verdict(const Displacements& all, std::size_t particles, const std::vector<Vec3>* positions) const;
   static inline const std::vector<Vec3> kNoPositions{};
 };
 

@@ -98,8 +98,16 @@ System::System(SystemSetup setup)
 void System::update_neighbourhoods(bool may_reorder) {
   const bool moved_valid = moved_.valid && moved_.step == steps_;
   moved_.valid = false;
-  if (moved_valid ? skin_lists_.needs_rebuild(moved_.displacements, particles_.size())
-                  : skin_lists_.needs_rebuild(particles_.position)) {
+  bool rebuild = moved_valid ? skin_lists_.needs_rebuild(moved_.displacements, particles_.position)
+                             : skin_lists_.needs_rebuild(particles_.position);
+  // The local skin test can keep the candidates for tens of steps while the particles mix,
+  // and the cell order of the last renumbering decays meanwhile: kStaleOrder steps after
+  // it, such a step renumbers (and rebuilds) all the same. (Where nothing moves, nothing is
+  // renumbered.)
+  if (!rebuild && skin_lists_.kept_by_local_test() && may_reorder && scene_.solver.spatial_sort &&
+      last_reorder_ >= 0 && steps_ - last_reorder_ >= kStaleOrder)
+    rebuild = true;
+  if (rebuild) {
     if (may_reorder && scene_.solver.spatial_sort && (last_reorder_ < 0 || steps_ - last_reorder_ >= kReorderEvery)) {
       reorder_particles();
       last_reorder_ = steps_;

@@ -281,6 +281,7 @@ class System {
   // Particles are renumbered in cell order (memory locality) at the first rebuild of the
   // candidate lists at least this many steps after the last renumbering.
   static constexpr long kReorderEvery = 20;
+  static constexpr long kStaleOrder = 2 * kReorderEvery;  // (update_neighbourhoods)
   // Skin of the neighbour candidates, as a fraction of h (measured: docs/performance.md).
   static constexpr Real kSkinFraction = 0.2;
   long last_reorder_ = -1;  // step of the last renumbering (-1: never)

@@ -658,8 +658,11 @@ TEST(SkinNeighbourLists, DisplacementPastTheCriterionTriggersARebuild) {
   EXPECT_FALSE(s.lists.needs_rebuild(x));
   s.lists.neighbours(x, list);
   expect_same_sets(list, x, radius);
-  x[0].x() = x0[0].x() + skin;  // by the whole skin: a rebuild
-  EXPECT_TRUE(s.lists.needs_rebuild(x));
+  // By the whole skin: the global bounds ask for a rebuild; the local test finds that no
+  // pair came within radius (the others are far), and keeps the candidates.
+  x[0].x() = x0[0].x() + skin;
+  EXPECT_TRUE(s.lists.needs_rebuild(s.lists.displacements(x, 0, 3), x.size()));
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
 
   // Both by a little more than skin / 2 towards each other: now within radius, which the
   // old candidates miss, so a rebuild must be asked for; after it the pair is found.
@@ -731,11 +734,17 @@ TEST(SkinNeighbourLists, ParticlesMovingTogetherNeedNoRebuild) {
   for (Vec3& p : x) p += drift;
   x[10].x() += 0.5 * skin;
   x[20].x() -= 0.5 * skin;
-  EXPECT_TRUE(s.lists.needs_rebuild(x));
   EXPECT_TRUE(verdict_in_parts(x));
   x[20].x() += 0.01 * skin;  // 0.99 of it: the two may not have met anyone new
   EXPECT_FALSE(s.lists.needs_rebuild(x));
   EXPECT_FALSE(verdict_in_parts(x));
+  // By the whole skin again, the local test (with the positions) finds every pair within
+  // radius among the candidates all the same, and keeps them.
+  x[20].x() -= 0.01 * skin;
+  EXPECT_FALSE(s.lists.needs_rebuild(x));
+  NeighbourList list;
+  s.lists.neighbours(x, list);
+  expect_same_sets(list, x, radius);
 }
 
 // lag(): how far the particles are from the positions of the rebuild (what a hash built
