@@ -301,14 +301,20 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
   // disk's extent plus half the longest pair (2.5 h) of the disk: along world axis c the disk
   // reaches k sqrt(1 - a_c^2) from its centre. The hash holds positions from its last
   // build, which lag by at most hash_lag().
-  const Real margin = 0.5 * kBreakLength * max_support_ / scale + system.hash_lag();
+  // The query widens the box by the lag. Of the particles it finds, only those now within
+  // half a pair's length of the disk (of its plane, and of its rim in the plane) can end a
+  // crossing pair, and only their pairs are looked at.
+  const Real lag = system.hash_lag();
+  const Real margin = 0.5 * kBreakLength * max_support_ / scale;
   Vec3 reach;
   for (int c = 0; c < 3; ++c)
     reach[c] = disk.radius / scale * std::sqrt(std::max<Real>(0, 1 - disk.axis[c] * disk.axis[c])) + margin;
   const Vec3 c = disk.centre / scale;
   std::vector<Index>& query = scratch.query;
   query.clear();
-  system.hash().query_aabb(c - reach, c + reach, query);
+  system.hash().query_aabb(c - reach - Vec3::Constant(lag), c + reach + Vec3::Constant(lag), query);
+  const Real end_reach = margin * (1 + 1e-9), rim_reach = (disk.radius / scale + margin) * (1 + 1e-9);
+  const Real rim_reach2 = rim_reach * rim_reach;
   // The pairs of those particles (from either end), once each, in the hash's order. Within a
   // disk the order does not matter (each pair gets one increment from it); across disks the
   // increments add in disk order.
@@ -322,6 +328,9 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
     if (i >= static_cast<Index>(p.size())) continue;
     const Index s = e.slot_of(i);
     if (s < 0) continue;
+    const Vec3 r = e.current_position(s) / scale - c;
+    const Real along = disk.axis.dot(r);
+    if (std::abs(along) > end_reach || r.squaredNorm() - along * along > rim_reach2) continue;
     for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index pk = pairs.pair_ids[k];
       if (stamp[pk] == scratch.stamp) continue;
