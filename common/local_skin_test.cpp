@@ -32,8 +32,8 @@ inline Real pick(Real a, Real b) {
   return kLo ? std::min(a, b) : std::max(a, b);
 }
 
-// A running window of +-2 cells along `axis` (stride apart, `extent` of them): out[c] = the
-// smallest (kLo) or largest of in over the cells within two of c along it.
+// A running window of +-2 cells along `axis` of the grid: out[c] = the smallest (kLo) or
+// largest value of in over the cells within two of c along that axis.
 template <bool kLo>
 void window_of_two(const Real* in, Real* out, const std::array<int, 3>& dims, int axis) {
   const int dx = dims[0], dy = dims[1], dz = dims[2];
@@ -93,7 +93,7 @@ void merge_by_side(const Real* box, int k, const std::array<int, 3>& dims, Real*
 
 std::size_t LocalSkinTest::held_bytes() const {
   std::size_t bytes = cell_start_.capacity() * sizeof(Index) + members_.capacity() * sizeof(Index) +
-                      suspects_.capacity() * sizeof(int);
+                      suspects_.capacity() * sizeof(int) + is_suspect_.capacity();
   for (int k = 0; k < 6; ++k) {
     bytes += box_[k].capacity() * sizeof(Real);
     for (const auto& side : by_side_[k]) bytes += side.capacity() * sizeof(Real);

@@ -48,13 +48,13 @@ class LocalSkinTest {
   std::array<int, 3> dims_{0, 0, 0};
   std::vector<Index> cell_start_;  // cell c's particles: members_[cell_start_[c], cell_start_[c + 1])
   std::vector<Index> members_;
-  // What holds() works in. Per cell, the box of its particles' displacements (lo x, y, z, hi x, y, z), and for each
-  // of the six coordinates, that bound merged over the cells within two on the other axes
-  // and, along its own, below, on the same layer, above (holds()).
+  // What holds() works in. Per cell, the box of its particles' displacements (lo x, y, z,
+  // hi x, y, z), and for each of the six coordinates, that bound merged over the cells within
+  // two on the other axes and, along its own, below, on the same layer, above.
   mutable std::array<std::vector<Real>, 6> box_;
   mutable std::array<std::array<std::vector<Real>, 3>, 6> by_side_;
   mutable std::vector<std::vector<Real>> work_;  // two per thread
-  mutable std::vector<int> suspects_;  // cells whose merged box spans the skin
+  mutable std::vector<int> suspects_;  // cells whose bound over their neighbours reaches the skin
   mutable std::vector<unsigned char> is_suspect_;
 };
 
