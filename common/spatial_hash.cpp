@@ -554,6 +554,7 @@ constexpr double kMaxLag = 2;
 
 bool SkinNeighbourLists::verdict(const Displacements& all, std::size_t particles,
                                  const std::vector<Vec3>* positions) const {
+  kept_by_local_test_ = false;
   if (!built_ || particles != built_at_.size() || all.nan) return true;
   const Real largest = std::sqrt(all.first);
   if (!(largest < kMaxLag * candidate_radius())) return true;
@@ -561,7 +562,6 @@ bool SkinNeighbourLists::verdict(const Displacements& all, std::size_t particles
   const Real largest_two = largest + std::sqrt(all.second);
   const Real box_diagonal = all.lo.x() <= all.hi.x() ? (all.hi - all.lo).norm() : 0;
   bool rebuild = !(std::min(largest_two, box_diagonal) < skin);
-  kept_by_local_test_ = false;
   if (rebuild && positions && skin_ > 0) {
     rebuild = !local_.holds(built_at_, *positions, radius_, candidate_radius());
     kept_by_local_test_ = !rebuild;

@@ -56,44 +56,49 @@ TEST(ScheduledCut, ACleanCutThroughABlockLeavesTwoPieces) {
   EXPECT_EQ(system->hash_lag(), 0);
 }
 
-// A block in SPH pressure drifting at 2 m/s as one: its particles move together, so the
-// neighbour lists (and the hash the disks search) are not rebuilt, and by the cut the hash
-// holds every particle 1.5 h behind where it is. The disk's search reaches that far past
-// its box (System::hash_lag): the cut still finds every pair across it.
-TEST(ScheduledCut, ACutFindsItsPairsInABodyFarFromWhereTheHashHoldsIt) {
+// A block drifting at 2 m/s as one, cut across in step 151 at the plane its section x = 0.05
+// has drifted to (kDrift = 0.03 m, 1.5 h, by then).
+constexpr Real kCutTime = 0.015, kDrift = 2 * kCutTime;
+std::unique_ptr<System> drifting_block_with_a_cut(bool in_pressure) {
   nlohmann::json j = block_scene(10, 6, 6);
-  j["materials"]["jelly"]["in_pressure"] = true;
+  if (in_pressure) j["materials"]["jelly"]["in_pressure"] = true;
   j["bodies"][0]["velocity"] = {2, 0, 0};
-  const Real cut_time = 0.015, drift = 2 * cut_time;  // 0.03 m, 1.5 h
-  auto c = cut(Vec3(0.05 + drift, 0.03, 0.03), Vec3(1, 0, 0), 0.2, 1.0);
-  c["time"] = cut_time + 0.5e-4;  // made in step 151 (dt 1e-4)
+  auto c = cut(Vec3(0.05 + kDrift, 0.03, 0.03), Vec3(1, 0, 0), 0.2, 1.0);
+  c["time"] = kCutTime + 0.5e-4;  // made in step 151 (dt 1e-4)
   j["cuts"] = {c};
-  auto system = make_system(j);
+  return make_system(j);
+}
+
+// After step 150: the cut, made over the next 8 steps, breaks every pair crossing its plane.
+void expect_the_cut_to_break_every_pair_across(System& system) {
+  const int before = crossing_pairs(system, 0.05 + kDrift).pairs;
+  ASSERT_GT(before, 0);
+  run_steps(system, 8);
+  EXPECT_EQ(elastic_of(system).pieces(), 2);
+  const auto done = tearing_of(system).take_finished();
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].pairs_broken, before);
+}
+
+// In SPH pressure: its particles move together, so the neighbour lists (and the hash the
+// disks search) are not rebuilt, and by the cut the hash holds every particle 1.5 h behind
+// where it is. The disk's search reaches that far past its box (System::hash_lag): the cut
+// still finds every pair across it.
+TEST(ScheduledCut, ACutFindsItsPairsInABodyFarFromWhereTheHashHoldsIt) {
+  auto system = drifting_block_with_a_cut(true);
   system->step();  // (the first step renumbers the particles and rebuilds)
   const long rebuilds = system->skin_lists().rebuilds();
   run_steps(*system, 149);
   ASSERT_EQ(tearing_of(*system).disks_inserted(), 0);
   ASSERT_EQ(system->skin_lists().rebuilds(), rebuilds);
   ASSERT_GT(system->hash_lag(), 1.4 * 0.02);
-  const int before = crossing_pairs(*system, 0.05 + drift).pairs;
-  ASSERT_GT(before, 0);
-  run_steps(*system, 8);
-  EXPECT_EQ(elastic_of(*system).pieces(), 2);
-  const auto done = tearing_of(*system).take_finished();
-  ASSERT_EQ(done.size(), 1u);
-  EXPECT_EQ(done[0].pairs_broken, before);
+  expect_the_cut_to_break_every_pair_across(*system);
 }
 
-// The same drift outside SPH pressure: no lists, and the hash alone is rebuilt whenever a
-// particle has moved the skin (0.2 h) from where it holds it, so it never lags by more.
+// Outside SPH pressure: no lists, and the hash alone is rebuilt whenever a particle has moved
+// the skin (0.2 h) from where it holds it, so it never lags by more.
 TEST(ScheduledCut, ACutFindsItsPairsInADriftingBodyOutsidePressure) {
-  nlohmann::json j = block_scene(10, 6, 6);
-  j["bodies"][0]["velocity"] = {2, 0, 0};
-  const Real cut_time = 0.015, drift = 2 * cut_time;
-  auto c = cut(Vec3(0.05 + drift, 0.03, 0.03), Vec3(1, 0, 0), 0.2, 1.0);
-  c["time"] = cut_time + 0.5e-4;
-  j["cuts"] = {c};
-  auto system = make_system(j);
+  auto system = drifting_block_with_a_cut(false);
   const Real skin = 0.2 * 0.02;
   Real largest_lag = 0;
   for (int s = 0; s < 150; ++s) {
@@ -103,13 +108,7 @@ TEST(ScheduledCut, ACutFindsItsPairsInADriftingBodyOutsidePressure) {
   EXPECT_EQ(system->skin_lists().rebuilds(), 0);
   EXPECT_GT(largest_lag, 0.5 * skin);  // it did lag between rebuilds of the hash
   EXPECT_LT(largest_lag, skin);
-  const int before = crossing_pairs(*system, 0.05 + drift).pairs;
-  ASSERT_GT(before, 0);
-  run_steps(*system, 8);
-  EXPECT_EQ(elastic_of(*system).pieces(), 2);
-  const auto done = tearing_of(*system).take_finished();
-  ASSERT_EQ(done.size(), 1u);
-  EXPECT_EQ(done[0].pairs_broken, before);
+  expect_the_cut_to_break_every_pair_across(*system);
 }
 
 TEST(ScheduledCut, ASoftCutLeavesPartlyOccludedPairsAcross) {
