@@ -91,7 +91,6 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
 }
 
 void ElasticSolid::compute_kernel_data() {
-  pair_w_.resize(pairs_.pairs.size());
   pair_dw_.resize(pairs_.pairs.size());
   pair_hourglass_.resize(pairs_.pairs.size());
   visibility_.assign(pairs_.pairs.size(), 0);
@@ -99,7 +98,8 @@ void ElasticSolid::compute_kernel_data() {
 }
 
 // The kernel of pair k at its reference distance, lengthened by the visibility (paper eq. 1:
-// r_ij = |X_ij| + A_ij h); the gradient keeps the direction of X_ji.
+// r_ij = |X_ij| + A_ij h); the gradient keeps the direction of X_ji. W itself is not kept
+// (pair_kernel computes it again where the entries are refreshed: 8 bytes a pair less).
 void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
   const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
   const Vec3 X = reference_[b] - reference_[a];
@@ -107,15 +107,23 @@ void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
   const Real h = pair_support(static_cast<Index>(k));
   const Real r_seen = r + visibility_[k] * h;
   const CubicSplineKernel kernel(h);
-  pair_w_[k] = kernel.value(r_seen);
+  const Real w = kernel.value(r_seen);
   pair_dw_[k] = r > 0 ? kernel.gradient(X, r_seen).dot(X) / (r * r) : 0;  // W'(r_seen) / r
-  pair_hourglass_[k] = r > 0 ? pair_w_[k] / (r * r) : 0;                   // W / |X_ji|^2
+  pair_hourglass_[k] = r > 0 ? w / (r * r) : 0;                            // W / |X_ji|^2
+}
+
+Real ElasticSolid::pair_kernel(Index k) const {
+  if (visibility_[k] >= 1) return 0;  // torn
+  const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
+  const Real r = (reference_[b] - reference_[a]).norm();
+  const Real h = pair_support(k);
+  return CubicSplineKernel(h).value(r + visibility_[k] * h);  // as compute_pair_kernel_data
 }
 
 void ElasticSolid::refresh_entries(Index s) {
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
-    entry_weight_[k] = mass_[t] * pair_w_[pk];
+    entry_weight_[k] = mass_[t] * pair_kernel(pk);
     entry_gradient_[k] = volume_[t] * pair_dw_[pk];
     entry_volume_[k] = pairs_.pairs[pk].a == s ? volume_[t] : -volume_[t];
   }
@@ -380,7 +388,6 @@ Real ElasticSolid::sum_in_particle_order(const std::vector<Real>& per_slot) cons
 void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   // Per pair: the pair, its kernel data and its visibility.
   out.add("elastic.pairs", pairs_.pairs);
-  out.add("elastic.pair_kernel_data", pair_w_);
   out.add("elastic.pair_kernel_data", pair_dw_);
   out.add("elastic.pair_kernel_data", pair_hourglass_);
   out.add("elastic.visibility", visibility_);
@@ -603,7 +610,7 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
     // every slot's summation order and saves moving every pair's data each step.
     for (const DroppedPair& d : dropped) {
       visibility_[d.id] = 1;
-      pair_w_[d.id] = pair_dw_[d.id] = pair_hourglass_[d.id] = 0;
+      pair_dw_[d.id] = pair_hourglass_[d.id] = 0;
     }
     remove_from_lists(dropping);
     broken_pairs_ += static_cast<long>(dropped.size());
@@ -843,19 +850,17 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
 
   // Pairs keep their ids (and so every particle's summation order) unless an end is gone.
   std::vector<ElasticPair> pairs;
-  std::vector<Real> w, dw, hg, vis;
+  std::vector<Real> dw, hg, vis;
   pairs.reserve(pairs_.pairs.size());
   for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
     const Index a = new_slot[pairs_.pairs[k].a], b = new_slot[pairs_.pairs[k].b];
     if (a < 0 || b < 0 || visibility_[k] >= 1) continue;  // an end drained, or torn
     pairs.push_back({a, b});
-    w.push_back(pair_w_[k]);
     dw.push_back(pair_dw_[k]);
     hg.push_back(pair_hourglass_[k]);
     vis.push_back(visibility_[k]);
   }
   pairs_.pairs.swap(pairs);
-  pair_w_.swap(w);
   pair_dw_.swap(dw);
   pair_hourglass_.swap(hg);
   visibility_.swap(vis);

@@ -97,7 +97,7 @@ class ElasticSolid : public Extension {
   Real pair_support(Index pair) const {  // h of the pair's kernel, metres
     return std::min(support_[pairs_.pairs[pair].a], support_[pairs_.pairs[pair].b]);
   }
-  Real pair_kernel(Index pair) const { return pair_w_[pair]; }  // W(|X_ji| + A h)
+  Real pair_kernel(Index pair) const;  // W(|X_ji| + A h); 0 once torn
   Real support(Index slot) const { return support_[slot]; }
   Real mass(Index slot) const { return mass_[slot]; }
   Vec3 current_position(Index slot) const { return kinematics_[slot].x.head<3>(); }  // metres, this step
@@ -194,7 +194,7 @@ class ElasticSolid : public Extension {
   Real sum_in_particle_order(const std::vector<Real>& per_slot) const;
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
-    a(s.pairs_), a(s.pair_w_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
+    a(s.pairs_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
     a(s.particle_), a(s.slot_of_), a(s.material_), a(s.reference_), a(s.kinematics_);
     a(s.volume_), a(s.mass_), a(s.support_), a(s.correction_), a(s.reference_projector_), a(s.rotation_);
     a(s.strain_), a(s.stress_), a(s.force_terms_), a(s.damping_power_), a(s.strain_rate_);
@@ -204,7 +204,6 @@ class ElasticSolid : public Extension {
 
   std::vector<std::optional<ElasticParams>> params_;  // per material
   ReferencePairs pairs_;
-  std::vector<Real> pair_w_;   // W(|X_ji|) per pair
   std::vector<Real> pair_dw_;  // W'(|X_ji|) / |X_ji| per pair (negative)
   std::vector<Real> pair_hourglass_;  // W(|X_ji|) / |X_ji|^2 per pair
   std::vector<Real> visibility_;      // A per pair (paper eq. 1); 0 unless something tears
@@ -212,7 +211,8 @@ class ElasticSolid : public Extension {
   // so they stream through memory instead of looking pairs up by id: for entry k of slot s,
   // pair p to slot t, m_t W_p and V_t W'_p / r (the products those sweeps form), and V_t
   // signed as the pair's force acts on s (+ where s is the pair's first end). Derived:
-  // rebuilt whenever the lists or the kernel data change.
+  // rebuilt whenever the lists or the kernel data change. (Signing V_t in the force sweep
+  // from the other end's slot instead, gathering V_t, made that sweep 7% slower.)
   std::vector<Real> entry_weight_, entry_gradient_, entry_volume_;
   std::vector<Vec4> pair_force_;  // scratch of accumulate_forces: pair_force(k) per pair
 

@@ -49,6 +49,10 @@ TEST(Visibility, LengthensTheKernelDistanceAndOnlyGrows) {
   EXPECT_DOUBLE_EQ(e.visibility(k), 0.25);
   e.change_visibility({{k, 0.1}, {k, 0.15}}, {});  // increments of one call add up
   EXPECT_DOUBLE_EQ(e.visibility(k), 0.5);
+  EXPECT_DOUBLE_EQ(e.pair_kernel(k), kernel.value(r + 0.5 * h));
+  e.change_visibility({{k, 0.5}}, {});  // A reaches 1: torn, and its kernel is gone
+  EXPECT_FALSE(e.pair_alive(k));
+  EXPECT_EQ(e.pair_kernel(k), 0);
 }
 
 TEST(Visibility, APairIsDroppedExactlyAtOne) {
