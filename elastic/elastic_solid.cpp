@@ -12,6 +12,7 @@
 #include "common/simd.h"
 #include "elastic/corotated_update.h"
 #include "elastic/rotation.h"
+#include "elastic/stress_bound.h"
 #include "fluids/system.h"
 
 namespace sph {
@@ -409,6 +410,8 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.slots", support_);
   out.add("elastic.slots", reference_pair_count_);
   out.add("elastic.slots", overstretched_);
+  out.add("elastic.slots", stress_limit_);
+  out.add("elastic.slots", over_limit_);
   out.add("elastic.positions", reference_);
   out.add("elastic.positions", kinematics_);
   out.add("elastic.reference_matrices", correction_);
@@ -422,35 +425,60 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.slots", strain_rate_);
 }
 
+void ElasticSolid::set_stress_limits(std::vector<Real> limits) {
+  if (limits.size() != particle_.size())
+    throw std::invalid_argument("ElasticSolid::set_stress_limits: " + std::to_string(limits.size()) +
+                                " limits for " + std::to_string(particle_.size()) + " slots");
+  stress_limit_ = std::move(limits);
+  over_limit_.assign(particle_.size(), 0);
+  over_limit_count_ = 0;
+}
+
 void ElasticSolid::update_state(System& system) {
   const ParticleSet& p = system.particles();
   const Real scale = system.sim_scale();
   const Index n = static_cast<Index>(particle_.size());
-  // Positions (metres) and velocities gathered into slot order, padded to four lanes so
-  // that the pair sweeps below run on whole AVX registers.
-#pragma omp parallel for schedule(static)
-  for (Index s = 0; s < n; ++s) {
-    const Index i = particle_[s];
-    kinematics_[s].x << p.position[i] * scale, 0;
-    kinematics_[s].v << p.velocity_eval[i], 0;
-  }
-  long fallbacks = 0;
+  long fallbacks = 0, over_limit = 0;
+  const bool limits = !stress_limit_.empty();
   // Static: every step a thread evaluates the same slots, so the ~400 bytes of state each
   // slot writes stay in that core's cache instead of moving between cores (slots cost about
   // the same, so nothing is lost to balance; docs/performance.md, "Static schedules"). Four
-  // consecutive slots at a time (kLanes) share one pass of the state update.
+  // consecutive slots at a time (kLanes) share one pass of the state update. One team for
+  // both loops (a team costs more to wake than a barrier to pass).
   const Index groups = (n + kLanes - 1) / kLanes;
-#pragma omp parallel for schedule(static) reduction(+ : fallbacks)
-  for (Index g = 0; g < groups; ++g) {
-    const SlotGroup group = slot_group(g);
-    const GroupState<Wide> st = evaluate<Wide>(group, kinematics_);
-    store(group, st);
-    for (int l = 0; l < group.count; ++l) {
-      if (st.used_svd[l]) ++fallbacks;
-      if (break_length_ > 0) overstretched_[group.slot[l]] = st.overstretched[l];
+#pragma omp parallel
+  {
+    // Positions (metres) and velocities gathered into slot order, padded to four lanes so
+    // that the pair sweeps below run on whole AVX registers.
+#pragma omp for schedule(static)
+    for (Index s = 0; s < n; ++s) {
+      const Index i = particle_[s];
+      kinematics_[s].x << p.position[i] * scale, 0;
+      kinematics_[s].v << p.velocity_eval[i], 0;
+    }  // (implicit barrier: a slot's pairs read the others' kinematics)
+#pragma omp for schedule(static) reduction(+ : fallbacks, over_limit)
+    for (Index g = 0; g < groups; ++g) {
+      const SlotGroup group = slot_group(g);
+      const GroupState<Wide> st = evaluate<Wide>(group, kinematics_);
+      store(group, st);
+      for (int l = 0; l < group.count; ++l) {
+        if (st.used_svd[l]) ++fallbacks;
+        if (break_length_ > 0) overstretched_[group.slot[l]] = st.overstretched[l];
+      }
+      if (limits) {
+        alignas(32) Real limit[4];
+        for (int l = 0; l < lanes::width(Wide()); ++l) limit[l] = stress_limit_[group.slot[std::min(l, group.count - 1)]];
+        const auto over = gershgorin_stress_bound<Wide>(st.state.stress) > lanes::from_lanes<Wide>(limit);
+        for (int l = 0; l < group.count; ++l) {
+          const bool o = lanes::lane(over, l);
+          over_limit_[group.slot[l]] = o;
+          over_limit += o;
+        }
+      }
     }
   }
   svd_fallbacks_ += fallbacks;
+  over_limit_count_ = over_limit;
   dissipated_ += sum_in_particle_order(damping_power_) * system.dt();
 }
 
@@ -843,6 +871,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(reference_pair_count_);
   permute(overstretched_);
   if (!deformation_.empty()) permute(deformation_);
+  stress_limit_.clear(), over_limit_.clear(), over_limit_count_ = 0;  // (the owner sets them again)
   particle_.resize(kept.size());
   for (std::size_t k = 0; k < kept.size(); ++k) particle_[k] = kept[k].first;
   slot_of_.assign(new_size, -1);

@@ -114,6 +114,15 @@ class ElasticSolid : public Extension {
   void set_break_length(Real length) { break_length_ = length; }
   // The live pairs, ascending, longer than the break length at this step's positions.
   std::vector<Index> overstretched_pairs() const;
+  // Stress limits per slot (tearing's thresholds, Pa; +inf: none): from then on each
+  // update_state flags the slots whose Gershgorin bound on the largest principal stress
+  // (gershgorin_stress_bound of stress(s)) exceeds their limit, in the pass that computes the
+  // stress, so that the crack criterion need not read every slot's stress again. A
+  // renumbering that removes slots clears the limits (has_stress_limits() turns false).
+  void set_stress_limits(std::vector<Real> limits);
+  bool has_stress_limits() const { return !stress_limit_.empty(); }
+  long over_stress_limit_count() const { return over_limit_count_; }  // at the last update_state
+  bool over_stress_limit(Index slot) const { return over_limit_[slot] != 0; }
   // Keep F = R (I + grad u) per slot from update_state on (fibres that follow material lines).
   void keep_deformation_gradient() { deformation_.assign(particle_.size(), Mat3::Identity()); }
   const Mat3& deformation_gradient(Index slot) const { return deformation_[slot]; }
@@ -237,6 +246,9 @@ class ElasticSolid : public Extension {
   long dead_pairs_ = 0;                // dropped pairs still in the pair arrays
   Real break_length_ = 0;              // in kernel supports; 0: not checked
   std::vector<std::uint8_t> overstretched_;  // per slot, from the last update_state
+  std::vector<Real> stress_limit_;           // per slot; empty: no flags (set_stress_limits)
+  std::vector<std::uint8_t> over_limit_;     // per slot, from the last update_state
+  long over_limit_count_ = 0;
   std::vector<Mat3> deformation_;      // F per slot, when keep_deformation_gradient() was called
   Real dissipated_ = 0;
   long svd_fallbacks_ = 0;

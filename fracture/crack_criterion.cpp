@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "common/kernels.h"
+#include "elastic/stress_bound.h"
 
 namespace sph {
 
@@ -18,16 +19,7 @@ Real largest_principal_stress(const Mat3& stress, Vec3* direction) {
   return eig.eigenvalues()[2];
 }
 
-Real principal_stress_bound(const Mat3& s) {
-  Real bound = -std::numeric_limits<Real>::infinity();
-  for (int r = 0; r < 3; ++r) {
-    Real row = s(r, r);
-    for (int c = 0; c < 3; ++c)
-      if (c != r) row += std::abs(s(r, c));
-    bound = std::max(bound, row);
-  }
-  return bound;
-}
+Real principal_stress_bound(const Mat3& s) { return gershgorin_stress_bound<Real>(s); }
 
 Real stress_side_bias(const Vec3& xi, const Vec3& axis, Real h, const std::vector<StressSample>& neighbours) {
   const CubicSplineKernel kernel(h);

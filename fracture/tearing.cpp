@@ -19,6 +19,8 @@ namespace {
 constexpr Real kNever = std::numeric_limits<Real>::infinity();
 // Below this many elastic particles a pass runs on one thread: waking the team costs more.
 constexpr Index kParallelSlots = 2048;
+// Below this many crack candidates the criterion's exact passes run on one thread.
+constexpr Index kParallelCandidates = 256;
 
 std::pair<ParticleId, ParticleId> pair_key(ParticleId a, ParticleId b) { return {std::min(a, b), std::max(a, b)}; }
 }  // namespace
@@ -122,6 +124,23 @@ void Tearing::scale_thresholds(Index i, Real factor) {
   if (!(factor > 0) || !std::isfinite(factor)) throw std::invalid_argument("Tearing::scale_thresholds: factor must be > 0");
   threshold_.at(i) *= factor;
   if (fibres_of(i)) tau_along_[i] *= factor, tau_across_[i] *= factor;
+  stress_limits_current_ = false;
+}
+
+Real Tearing::weakest_strength(Index i) const {
+  // With fibres, the weaker of the two strengths bounds where a crack can start.
+  return fibres_of(i) ? std::min(tau_along_[i], tau_across_[i]) : threshold_[i];
+}
+
+void Tearing::set_stress_limits() {
+  ElasticSolid& e = *elastic_;
+  std::vector<Real> limit(e.slots());
+  for (std::size_t s = 0; s < limit.size(); ++s) {
+    const Real weakest = weakest_strength(e.particle(static_cast<Index>(s)));
+    limit[s] = std::isfinite(weakest) ? weakest : std::numeric_limits<Real>::infinity();
+  }
+  e.set_stress_limits(std::move(limit));
+  stress_limits_current_ = true;
 }
 
 void Tearing::set_penalty(Index i, Real beta) {
@@ -151,85 +170,96 @@ void Tearing::seed_cracks(const System& system) {
   const ParticleSet& p = system.particles();
   const Index n = static_cast<Index>(e.slots());
   const long step = system.step_count();
-  candidate_.assign(n, 0);
   const ReferencePairs& pairs = e.pairs();
-  long count = 0;
-  // One team for the three passes (a team costs more to wake than a barrier to pass).
-#pragma omp parallel if (n > kParallelSlots)
-  {
-#pragma omp for schedule(static) reduction(+ : count)
+  // The candidates: slots whose stress bound exceeds their weakest strength, but for those
+  // whose crack is still opening. The elastic state update flags them as it computes the
+  // stress once the slots' limits are set (set_stress_limits, after the first step and after
+  // any change of a strength or of the slots); until then, a pass over every slot's stress.
+  candidate_.assign(n, 0);
+  candidates_.clear();
+  if (stress_limits_current_ && e.has_stress_limits()) {
+    if (e.over_stress_limit_count() > 0)
+      for (Index s = 0; s < n; ++s)
+        if (e.over_stress_limit(s) && opening_until_[e.particle(s)] <= step) candidates_.push_back(s);
+  } else {
+#pragma omp parallel for schedule(static) if (n > kParallelSlots)
     for (Index s = 0; s < n; ++s) {
       const Index i = e.particle(s);
-      // With fibres, the weaker of the two strengths bounds where a crack can start.
-      const Real weakest = fibres_of(i) ? std::min(tau_along_[i], tau_across_[i]) : threshold_[i];
+      const Real weakest = weakest_strength(i);
       if (!std::isfinite(weakest) || opening_until_[i] > step) continue;
-      if (principal_stress_bound(e.stress(s)) > weakest) candidate_[s] = 1, ++count;
-    }  // (implicit barrier: count is summed)
-    // The exact principal stress of every candidate (the others' is below their threshold,
-    // so they cannot win the comparison below), then each candidate's verdict; both passes
-    // write per slot only, and every seed is decided before any disk exists, so a crack
-    // seeded this step does not take its particle out of its neighbours' comparison.
-    if (count > 0) {
-#pragma omp single
-      {
-        principal_.resize(n);
-        plane_.resize(n);
-        seeds_.assign(n, 0);
-      }  // (implicit barrier)
-#pragma omp for schedule(dynamic, 512)
-      for (Index s = 0; s < n; ++s) {
-        if (!candidate_[s]) continue;
-        const Index i = e.particle(s);
-        CrackPlane& plane = plane_[s];
-        if (fibres_of(i)) {
-          Vec3 direction;
-          principal_[s] = largest_principal_stress(e.stress(s), &direction);
-          // The fibre in the corotated frame, where the stress lives.
-          const Vec3 fibre = e.rotation(s).transpose() * phi_[i];
-          plane = crack_plane(e.stress(s), principal_[s], direction, fibre, tau_along_[i], tau_across_[i]);
-        } else {
-          principal_[s] = largest_principal_stress(e.stress(s));
-          plane.traction = principal_[s];
-          plane.threshold = threshold_[i];
-          plane.ratio = principal_[s] / threshold_[i];
-        }
-      }
-#pragma omp for schedule(dynamic, 512)
-      for (Index s = 0; s < n; ++s) {
-        if (!candidate_[s]) continue;
-        const Index i = e.particle(s);
-        const Real ratio = plane_[s].ratio;
-        bool seeds = ratio > 1;
-        for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s] && seeds; ++k) {
-          const Index t = pairs.other_slot[k], j = e.particle(t);
-          if (!candidate_[t]) continue;
-          const Real other = plane_[t].ratio;
-          if (other > ratio || (other == ratio && p.id[j] < p.id[i])) seeds = false;
-        }
-        seeds_[s] = seeds;
+      if (principal_stress_bound(e.stress(s)) > weakest) candidate_[s] = 1;
+    }
+    for (Index s = 0; s < n; ++s)
+      if (candidate_[s]) candidates_.push_back(s);
+    set_stress_limits();  // for the next steps' state updates
+  }
+  const Index count = static_cast<Index>(candidates_.size());
+  if (count == 0) return;
+  for (Index c = 0; c < count; ++c) candidate_[candidates_[c]] = c + 1;
+  principal_.resize(count);
+  plane_.resize(count);
+  seeds_.assign(count, 0);
+  // The exact principal stress of every candidate (the others' is below their threshold,
+  // so they cannot win the comparison below), then each candidate's verdict; both passes
+  // write per candidate only, and every seed is decided before any disk exists, so a crack
+  // seeded this step does not take its particle out of its neighbours' comparison. One team
+  // for both, and only for many candidates (the tear has about a hundred a step, which cost
+  // less than waking a team).
+#pragma omp parallel if (count > kParallelCandidates)
+  {
+#pragma omp for schedule(dynamic, 16)
+    for (Index c = 0; c < count; ++c) {
+      const Index s = candidates_[c], i = e.particle(s);
+      CrackPlane& plane = plane_[c];
+      if (fibres_of(i)) {
+        Vec3 direction;
+        principal_[c] = largest_principal_stress(e.stress(s), &direction);
+        // The fibre in the corotated frame, where the stress lives.
+        const Vec3 fibre = e.rotation(s).transpose() * phi_[i];
+        plane = crack_plane(e.stress(s), principal_[c], direction, fibre, tau_along_[i], tau_across_[i]);
+      } else {
+        principal_[c] = largest_principal_stress(e.stress(s));
+        plane.traction = principal_[c];
+        plane.threshold = threshold_[i];
+        plane.ratio = principal_[c] / threshold_[i];
       }
     }
+#pragma omp for schedule(dynamic, 16)
+    for (Index c = 0; c < count; ++c) {
+      const Index s = candidates_[c], i = e.particle(s);
+      const Real ratio = plane_[c].ratio;
+      bool seeds = ratio > 1;
+      for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s] && seeds; ++k) {
+        const Index t = pairs.other_slot[k], j = e.particle(t);
+        if (!candidate_[t]) continue;
+        const Real other = plane_[candidate_[t] - 1].ratio;
+        if (other > ratio || (other == ratio && p.id[j] < p.id[i])) seeds = false;
+      }
+      seeds_[c] = seeds;
+    }
   }
-  if (count == 0) return;
-  std::vector<Index> seeds;
-  for (Index s = 0; s < n; ++s)
-    if (seeds_[s]) seeds.push_back(s);
+  std::vector<Index> seeds;  // (slots, ascending)
+  for (Index c = 0; c < count; ++c)
+    if (seeds_[c]) seeds.push_back(candidates_[c]);
   // The Left/Right weighting reads every partner's principal stress.
-  auto principal_of = [&](Index t) { return candidate_[t] ? principal_[t] : largest_principal_stress(e.stress(t)); };
+  auto principal_of = [&](Index t) {
+    return candidate_[t] ? principal_[candidate_[t] - 1] : largest_principal_stress(e.stress(t));
+  };
   std::vector<StressSample> samples;
   for (Index s : seeds) {
     const Index i = e.particle(s);
     const std::size_t m = static_cast<std::size_t>(p.material[i]);
     const TearingParams tp = m < params_.size() && params_[m] ? *params_[m] : TearingParams{};
     Vec3 axis;
-    Real v = plane_[s].traction, tau = plane_[s].threshold;
+    const CrackPlane& plane = plane_[candidate_[s] - 1];
+    Real v = plane.traction, tau = plane.threshold;
     if (const FibreParams* f = fibres_of(i)) {
       // The chosen plane's normal in the current frame, steered by the fibre (paper eq. 6'),
       // less so the faster the material is pulled.
       const Real beta = effective_penalty(penalty_[i], mean_rate_[i], f->reference_rate, f->rate_exponent);
-      const Vec3 normal = tp.normal_from_neighbourhood && plane_[s].principal
+      const Vec3 normal = tp.normal_from_neighbourhood && plane.principal
                               ? neighbourhood_principal_direction(s)
-                              : Vec3((e.rotation(s) * plane_[s].normal).normalized());
+                              : Vec3((e.rotation(s) * plane.normal).normalized());
       axis = steer_crack_normal(normal, phi_[i], beta);
     } else {
       // The crack plane's normal: the principal direction, rotated into the current frame.
@@ -384,6 +414,7 @@ void Tearing::add_memory_usage(MemoryUsage& out) const {
   out.add("tearing.fibres", mean_rate_);
   out.add("tearing.crack_criterion", opening_until_);
   out.add("tearing.crack_criterion", candidate_);
+  out.add("tearing.crack_criterion", candidates_);
   out.add("tearing.crack_criterion", seeds_);
   out.add("tearing.crack_criterion", principal_);
   out.add("tearing.crack_criterion", plane_);

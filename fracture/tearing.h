@@ -59,7 +59,10 @@ class Tearing : public Extension {
   // taken, the breaks and the counters; the parameters and the cut schedule come from the
   // scene.
   void save_state(StateWriter& out) const override { fields(out, *this); }
-  void load_state(StateReader& in) override { fields(in, *this); }
+  void load_state(StateReader& in) override {
+    fields(in, *this);
+    stress_limits_current_ = false;
+  }
 
   // Inserts a disk (metres) at the next topology update, grown over `growth_steps` steps:
   // the call scheduled cuts, cut paths and the viewer's scalpel share. Throws
@@ -141,6 +144,9 @@ class Tearing : public Extension {
     a(s.breaks_), a(s.disks_inserted_), a(s.any_threshold_), a(s.max_support_);
   }
   void seed_cracks(const System& system);
+  Real weakest_strength(Index particle) const;  // tau, or the weaker of tau along and across fibres
+  // The elastic slots' stress limits from the weakest strengths (ElasticSolid::set_stress_limits).
+  void set_stress_limits();
   // The principal direction (world frame) of the kernel-weighted mean stress over a slot and
   // its pair partners (TearingParams::normal_from_neighbourhood).
   Vec3 neighbourhood_principal_direction(Index slot) const;
@@ -182,14 +188,17 @@ class Tearing : public Extension {
   std::vector<Break> breaks_;
   long disks_inserted_ = 0;
   bool any_threshold_ = false;
+  bool stress_limits_current_ = false;  // the elastic slots' limits are the weakest strengths
   Real max_support_ = 0;  // the largest kernel support of the elastic particles, metres
   // Scratch, kept to avoid allocating every step.
   std::vector<GrowResult> grow_results_;
   std::vector<GrowScratch> grow_scratch_;
-  std::vector<std::uint8_t> candidate_;  // per slot: its stress bound reaches tau
-  std::vector<std::uint8_t> seeds_;      // per slot: it seeds a crack this step
-  std::vector<Real> principal_;           // per slot: largest principal stress of candidates
-  std::vector<CrackPlane> plane_;         // per slot: the plane a candidate would crack on
+  // The crack criterion's candidates this step: slots whose stress bound reaches tau.
+  std::vector<Index> candidate_;          // per slot: 1 + its place in candidates_, or 0
+  std::vector<Index> candidates_;         // the candidates' slots, ascending
+  std::vector<std::uint8_t> seeds_;       // per candidate: it seeds a crack this step
+  std::vector<Real> principal_;           // per candidate: its largest principal stress
+  std::vector<CrackPlane> plane_;         // per candidate: the plane it would crack on
   std::vector<Index> by_cut_;             // this step: pair ids a cut disk reached, sorted
   std::vector<std::pair<Index, Real>> step_increments_;  // this step: every disk's increments, in disk order
   std::vector<std::size_t> step_first_;   // this step: where each disk's increments start

@@ -5,12 +5,15 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "elastic/corotated_update.h"
 #include "elastic/rotation.h"
+#include "elastic/stress_bound.h"
 
 namespace sph::test {
 namespace {
@@ -162,6 +165,37 @@ TEST(CorotatedLanes, StateAgreesBitForBitWithTheScalarCode) {
     EXPECT_TRUE(same_bits(lanes::lane(four.energy, l), one.energy));
     EXPECT_TRUE(same_bits(lanes::lane(four.damping_power, l), one.damping_power));
     EXPECT_TRUE(same_bits(lanes::lane(four.strain_rate, l), one.strain_rate));
+#endif
+  }
+}
+
+// The stress bound the state update computes on four slots at once (its flags for the crack
+// criterion) has the bits of the scalar bound, for infinite and NaN entries too.
+TEST(CorotatedLanes, StressBoundAgreesBitForBitWithTheScalarBound) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<Real> u(-1e4, 1e4);
+  const Real inf = std::numeric_limits<Real>::infinity(), nan = std::numeric_limits<Real>::quiet_NaN();
+  for (int round = 0; round < 64; ++round) {
+    Mat3 m[4];
+    for (auto& one : m) {
+      for (int r = 0; r < 3; ++r)
+        for (int c = r; c < 3; ++c) one(r, c) = one(c, r) = u(rng);
+    }
+    if (round == 1) m[1](0, 1) = m[1](1, 0) = nan;
+    if (round == 2) m[2](2, 2) = inf, m[3](0, 0) = -inf;
+    if (round == 3) m[0](1, 1) = nan;
+    Real scalar[4];
+    for (int l = 0; l < 4; ++l) scalar[l] = gershgorin_stress_bound<Real>(m[l]);
+    // The bound is an upper bound of the largest eigenvalue (where finite).
+    if (round > 3)
+      for (int l = 0; l < 4; ++l)
+        EXPECT_GE(scalar[l], Eigen::SelfAdjointEigenSolver<Mat3>(m[l]).eigenvalues()[2] * (1 - 1e-12));
+#if defined(__AVX2__)
+    M3<lanes::Lanes> four;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) four(r, c) = lanes::Lanes(_mm256_setr_pd(m[0](r, c), m[1](r, c), m[2](r, c), m[3](r, c)));
+    const lanes::Lanes bound = gershgorin_stress_bound<lanes::Lanes>(four);
+    for (int l = 0; l < 4; ++l) EXPECT_TRUE(same_bits(lanes::lane(bound, l), scalar[l])) << "round " << round << " lane " << l;
 #endif
   }
 }

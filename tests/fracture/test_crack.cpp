@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <fstream>
 
 #include "fracture/crack_criterion.h"
 #include "fracture_helpers.h"
@@ -112,6 +113,69 @@ TEST(CrackCriterion, ABarPulledAboveTauBreaks) {
   EXPECT_GT(tearing_of(*system).disks_inserted(), 0);
   EXPECT_GT(elastic_of(*system).broken_pairs(), 0);
   EXPECT_GE(elastic_of(*system).pieces(), 2);
+}
+
+// The state update flags the slots whose Gershgorin bound exceeds their stress limit, in
+// the pass that computes the stress: exactly the slots the bound of the stored stress puts
+// over the limit.
+TEST(CrackCriterion, TheStateUpdateFlagsTheSlotsOverTheirStressLimit) {
+  auto system = make_system(block_scene(6, 5, 4));
+  ElasticSolid& e = elastic_of(*system);
+  ParticleSet& p = system->particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {  // a stretch that varies along x
+    const Vec3 x = p.position[i];
+    p.position[i] = Vec3(x.x() * (1 + 0.01 * std::sin(40 * x.x())), x.y() * 0.998, x.z());
+  }
+  const Index n = static_cast<Index>(e.slots());
+  EXPECT_THROW(e.set_stress_limits(std::vector<Real>(n + 1, 1)), std::invalid_argument);
+  EXPECT_FALSE(e.has_stress_limits());
+  e.update_state(*system);
+  std::vector<Real> limit(n);
+  for (Index s = 0; s < n; ++s) {
+    const Real bound = principal_stress_bound(e.stress(s));
+    limit[s] = s % 3 == 0 ? 0.5 * std::abs(bound) : s % 3 == 1 ? 2 * std::abs(bound) : std::numeric_limits<Real>::infinity();
+  }
+  e.set_stress_limits(limit);
+  ASSERT_TRUE(e.has_stress_limits());
+  e.update_state(*system);  // (the slot groups' last lanes hold fewer than four slots too)
+  long over = 0;
+  for (Index s = 0; s < n; ++s) {
+    EXPECT_EQ(e.over_stress_limit(s), principal_stress_bound(e.stress(s)) > limit[s]) << "slot " << s;
+    over += e.over_stress_limit(s);
+  }
+  EXPECT_EQ(e.over_stress_limit_count(), over);
+  EXPECT_GT(over, 0);
+  EXPECT_LT(over, n);
+}
+
+// The criterion reads the state update's flags once the limits are set; a change of a
+// strength sends it back to a pass over every slot for that step. Both give the same cracks,
+// bit for bit: the second system of each pair runs the full pass at every step (a threshold
+// scaled by 1 each step). The pulled bar, and a peel with fibres (where the weaker of the
+// strengths along and across them is the limit).
+void expect_flags_give_the_cracks_of_a_full_pass(const nlohmann::json& j, const std::string& file, long steps) {
+  auto flagged = build_system(parse_scene(j, file, default_material_registry()));
+  auto full = build_system(parse_scene(j, file, default_material_registry()));
+  const Index some_particle = elastic_of(*full).particle(0);
+  for (long s = 0; s < steps; ++s) {
+    flagged->step();
+    tearing_of(*full).scale_thresholds(some_particle, 1.0);
+    full->step();
+  }
+  EXPECT_TRUE(elastic_of(*flagged).has_stress_limits());
+  ASSERT_GT(tearing_of(*flagged).disks_inserted(), 1);
+  EXPECT_EQ(tearing_of(*full).disks_inserted(), tearing_of(*flagged).disks_inserted());
+  EXPECT_EQ(elastic_of(*full).broken_pairs(), elastic_of(*flagged).broken_pairs());
+  for (std::size_t i = 0; i < flagged->particles().size(); ++i)
+    ASSERT_EQ(full->particles().position[i], flagged->particles().position[i]) << "particle " << i;
+}
+
+TEST(CrackCriterion, TheFlaggedCandidatesGiveTheCracksOfAFullPass) {
+  const nlohmann::json bar = pulled_bar(0.03, 0.4, 0.1, 100);
+  expect_flags_give_the_cracks_of_a_full_pass(bar, "", std::lround(0.5 / bar["solver"]["dt"].get<Real>()));
+  const std::string file = source_path("scenes/tearing/fibre_peel_fast.json");
+  std::ifstream in(file);
+  expect_flags_give_the_cracks_of_a_full_pass(nlohmann::json::parse(in), file, 400);
 }
 
 TEST(CrackCriterion, ABarHeldAtHalfTauNeverLosesAPair) {
