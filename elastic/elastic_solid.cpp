@@ -647,9 +647,11 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
   std::sort(touched_slots.begin(), touched_slots.end());
   touched_slots.erase(std::unique(touched_slots.begin(), touched_slots.end()), touched_slots.end());
   // Each slot writes only its own entries, correction and state, and each of the three reads
-  // only the slot's own results of the ones before: one pass, in any order.
+  // only the slot's own results of the ones before: one pass, in any order. A slot costs
+  // about 1 us (an eigensolver and the slot's state), so a team pays from about 50 on: the
+  // 24k tear refreshes some 200 a step.
   const Index touched = static_cast<Index>(touched_slots.size());
-#pragma omp parallel for schedule(dynamic, 64) if (touched > 256)
+#pragma omp parallel for schedule(dynamic, 8) if (touched > 48)
   for (Index k = 0; k < touched; ++k) {
     refresh_entries(touched_slots[k]);
     compute_correction(touched_slots[k]);
