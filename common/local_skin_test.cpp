@@ -27,6 +27,20 @@ void grow(std::vector<T>& v, std::size_t n) {
   v.resize(n);
 }
 
+// The cells within two of a cell that follow it in the grid's order (itself included): each
+// pair of cells once.
+struct HalfWindow {
+  std::array<std::array<int, 3>, 63> offset{};
+  constexpr HalfWindow() {
+    int n = 0;
+    for (int oz = -2; oz <= 2; ++oz)
+      for (int oy = -2; oy <= 2; ++oy)
+        for (int ox = -2; ox <= 2; ++ox)
+          if (oz > 0 || (oz == 0 && (oy > 0 || (oy == 0 && ox >= 0)))) offset[n++] = {ox, oy, oz};
+  }
+};
+constexpr HalfWindow kHalfWindow;
+
 template <bool kLo>
 inline Real pick(Real a, Real b) {
   return kLo ? std::min(a, b) : std::max(a, b);
@@ -93,6 +107,7 @@ void merge_by_side(const Real* box, int k, const std::array<int, 3>& dims, Real*
 
 std::size_t LocalSkinTest::held_bytes() const {
   std::size_t bytes = cell_start_.capacity() * sizeof(Index) + members_.capacity() * sizeof(Index) +
+                      cell_box_.capacity() * sizeof(CellBox) +
                       suspects_.capacity() * sizeof(int) + is_suspect_.capacity();
   for (int k = 0; k < 6; ++k) {
     bytes += box_[k].capacity() * sizeof(Real);
@@ -149,6 +164,7 @@ void LocalSkinTest::prepare(const std::vector<Vec3>& built_at, Real candidate_ra
   cell_start_[count] = n;
   // Everything holds() works in is sized here, at the rebuild, so that the steps between
   // rebuilds allocate nothing.
+  grow(cell_box_, count);
   for (int k = 0; k < 6; ++k) {
     grow(box_[k], count);
     for (auto& side : by_side_[k]) grow(side, count);
@@ -161,9 +177,8 @@ void LocalSkinTest::prepare(const std::vector<Vec3>& built_at, Real candidate_ra
   usable_ = true;
 }
 
-bool LocalSkinTest::pair_of_cells_holds(int a, int b, const std::array<int, 3>& o, const std::vector<Vec3>& built_at,
-                                        const std::vector<Vec3>& positions, Real radius,
-                                        Real candidate_radius) const {
+inline bool LocalSkinTest::cells_clear(const CellBox& a, const CellBox& b, const std::array<int, 3>& o, Real radius,
+                                       Real candidate_radius) {
   // Per axis, how far particles of a and b may have approached each other since the
   // rebuild (d = displacement, D = d_j - d_i for i in a, j in b): where b lies on the +k
   // side of a, only a negative D_k brings them closer; on the same layer, either sign.
@@ -173,7 +188,7 @@ bool LocalSkinTest::pair_of_cells_holds(int a, int b, const std::array<int, 3>& 
   const Real reach = radius * (1 + kSlack);
   Real approach2 = 0, gap2 = 0;
   for (int k = 0; k < 3; ++k) {
-    const Real lo_a = box_[k][a], hi_a = box_[k + 3][a], lo_b = box_[k][b], hi_b = box_[k + 3][b];
+    const Real lo_a = a.lo[k], hi_a = a.hi[k], lo_b = b.lo[k], hi_b = b.hi[k];
     Real approach;
     if (o[k] == 0) {
       approach = std::max(std::max(hi_b - lo_a, hi_a - lo_b), Real(0));
@@ -186,9 +201,13 @@ bool LocalSkinTest::pair_of_cells_holds(int a, int b, const std::array<int, 3>& 
     const Real gap = (std::abs(o[k]) - 1) * candidate_radius - approach;  // (cells > candidate_radius wide)
     if (gap > 0) gap2 += gap * gap;
   }
-  if (approach2 < skin * skin || gap2 >= reach * reach) return true;
-  // The cells cannot tell: their particle pairs, one by one (b's particles gathered a tile
-  // at a time, so that the pairs of each particle of a vectorise).
+  return approach2 < skin * skin || gap2 >= reach * reach;
+}
+
+bool LocalSkinTest::particles_hold(int a, int b, const std::vector<Vec3>& built_at, const std::vector<Vec3>& positions,
+                                   Real radius, Real candidate_radius) const {
+  // The cells could not tell: their particle pairs, one by one (b's particles gathered a
+  // tile at a time, so that the pairs of each particle of a vectorise).
   const Real candidate2 = candidate_radius * candidate_radius * (1 - kSlack);
   const Real radius2 = radius * radius * (1 + kSlack);
   constexpr int kTile = 64;
@@ -235,7 +254,7 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
       nan = nan || d != d;
       lo = lo.cwiseMin(d), hi = hi.cwiseMax(d);
     }
-    for (int k = 0; k < 3; ++k) box_[k][c] = lo[k], box_[k + 3][c] = hi[k];
+    for (int k = 0; k < 3; ++k) box_[k][c] = lo[k], box_[k + 3][c] = hi[k], cell_box_[c].lo[k] = lo[k], cell_box_[c].hi[k] = hi[k];
     lo0 = std::min(lo0, lo.x()), lo1 = std::min(lo1, lo.y()), lo2 = std::min(lo2, lo.z());
     hi0 = std::max(hi0, hi.x()), hi1 = std::max(hi1, hi.y()), hi2 = std::max(hi2, hi.z());
   }
@@ -249,7 +268,7 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
   // k by at most hi_a - lo_b where b lies above a, hi_b - lo_a below, and either on the same
   // layer; summed over the axes, the largest of the three for each gives a bound over every
   // cell within two of a. Where it is under the skin, none of a's pairs within two cells
-  // can have come within radius (LocalSkinTest::pair_of_cells_holds); the other cells are
+  // can have come within radius (LocalSkinTest::cells_clear); the other cells are
   // suspects. Each of the six coordinates is one thread's work.
   const bool in_threads = count > 16384 && work_.size() >= 2 * static_cast<std::size_t>(omp_get_max_threads());
 #pragma omp parallel for schedule(static) if (in_threads)
@@ -295,18 +314,18 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
     if (missed.load(std::memory_order_relaxed)) continue;
     const int a = suspects_[s];
     const int ax = a % dx, ay = (a / dx) % dy, az = a / (dx * dy);
-    for (int oz = -2; oz <= 2; ++oz)
-      for (int oy = -2; oy <= 2; ++oy)
-        for (int ox = -2; ox <= 2; ++ox) {
-          const int bx = ax + ox, by = ay + oy, bz = az + oz;
-          if (bx < 0 || by < 0 || bz < 0 || bx >= dx || by >= dy || bz >= dz) continue;
-          const int b = cell(bx, by, bz);
-          if (!is_suspect_[b] || b < a) continue;  // (a cell that is no suspect clears its pairs)
-          if (!pair_of_cells_holds(a, b, {ox, oy, oz}, built_at, positions, radius, candidate_radius)) {
-            missed.store(true, std::memory_order_relaxed);
-            oz = oy = ox = 3;  // (leaves the three loops)
-          }
-        }
+    const CellBox& box_a = cell_box_[a];
+    for (const std::array<int, 3>& o : kHalfWindow.offset) {
+      const int bx = ax + o[0], by = ay + o[1], bz = az + o[2];
+      if (bx < 0 || by < 0 || bz < 0 || bx >= dx || by >= dy || bz >= dz) continue;
+      const int b = cell(bx, by, bz);
+      if (!is_suspect_[b]) continue;  // (a cell that is no suspect clears its pairs)
+      if (cells_clear(box_a, cell_box_[b], o, radius, candidate_radius)) continue;
+      if (!particles_hold(a, b, built_at, positions, radius, candidate_radius)) {
+        missed.store(true, std::memory_order_relaxed);
+        break;
+      }
+    }
   }
   return !missed.load();
 }

@@ -36,9 +36,16 @@ class LocalSkinTest {
 
  private:
   int cell(int x, int y, int z) const { return (z * dims_[1] + y) * dims_[0] + x; }
-  // Whether no pair of cells a and b (b = a + offset) that was no candidate is within radius.
-  bool pair_of_cells_holds(int a, int b, const std::array<int, 3>& offset, const std::vector<Vec3>& built_at,
-                           const std::vector<Vec3>& positions, Real radius, Real candidate_radius) const;
+  struct CellBox {
+    Real lo[3], hi[3];  // of the cell's particles' displacements
+  };
+  // Whether the boxes of cells a and b (b = a + offset) alone show that no pair of theirs
+  // that was no candidate is within radius.
+  static bool cells_clear(const CellBox& a, const CellBox& b, const std::array<int, 3>& offset, Real radius,
+                          Real candidate_radius);
+  // Whether no pair of particles of cells a and b that was no candidate is within radius.
+  bool particles_hold(int a, int b, const std::vector<Vec3>& built_at, const std::vector<Vec3>& positions, Real radius,
+                      Real candidate_radius) const;
 
   // The binning of the rebuild's positions.
   bool usable_ = false;
@@ -52,6 +59,7 @@ class LocalSkinTest {
   // hi x, y, z), and for each of the six coordinates, that bound merged over the cells within
   // two on the other axes and, along its own, below, on the same layer, above.
   mutable std::array<std::vector<Real>, 6> box_;
+  mutable std::vector<CellBox> cell_box_;  // the same boxes, one cell's together (for the pair tests)
   mutable std::array<std::array<std::vector<Real>, 3>, 6> by_side_;
   mutable std::vector<std::vector<Real>> work_;  // two per thread
   mutable std::vector<int> suspects_;  // cells whose bound over their neighbours reaches the skin
