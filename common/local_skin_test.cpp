@@ -254,7 +254,10 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
       nan = nan || d != d;
       lo = lo.cwiseMin(d), hi = hi.cwiseMax(d);
     }
-    for (int k = 0; k < 3; ++k) box_[k][c] = lo[k], box_[k + 3][c] = hi[k], cell_box_[c].lo[k] = lo[k], cell_box_[c].hi[k] = hi[k];
+    for (int k = 0; k < 3; ++k) {
+      box_[k][c] = lo[k], box_[k + 3][c] = hi[k];
+      cell_box_[c].lo[k] = lo[k], cell_box_[c].hi[k] = hi[k];
+    }
     lo0 = std::min(lo0, lo.x()), lo1 = std::min(lo1, lo.y()), lo2 = std::min(lo2, lo.z());
     hi0 = std::max(hi0, hi.x()), hi1 = std::max(hi1, hi.y()), hi2 = std::max(hi2, hi.z());
   }

@@ -467,7 +467,8 @@ void ElasticSolid::update_state(System& system) {
       }
       if (limits) {
         alignas(32) Real limit[4];
-        for (int l = 0; l < lanes::width(Wide()); ++l) limit[l] = stress_limit_[group.slot[std::min(l, group.count - 1)]];
+        for (int l = 0; l < lanes::width(Wide()); ++l)
+          limit[l] = stress_limit_[group.slot[std::min(l, group.count - 1)]];  // (past count: the last slot)
         const auto over = gershgorin_stress_bound<Wide>(st.state.stress) > lanes::from_lanes<Wide>(limit);
         for (int l = 0; l < group.count; ++l) {
           const bool o = lanes::lane(over, l);

@@ -193,9 +193,11 @@ TEST(CorotatedLanes, StressBoundAgreesBitForBitWithTheScalarBound) {
 #if defined(__AVX2__)
     M3<lanes::Lanes> four;
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) four(r, c) = lanes::Lanes(_mm256_setr_pd(m[0](r, c), m[1](r, c), m[2](r, c), m[3](r, c)));
+      for (int c = 0; c < 3; ++c)
+        four(r, c) = lanes::Lanes(_mm256_setr_pd(m[0](r, c), m[1](r, c), m[2](r, c), m[3](r, c)));
     const lanes::Lanes bound = gershgorin_stress_bound<lanes::Lanes>(four);
-    for (int l = 0; l < 4; ++l) EXPECT_TRUE(same_bits(lanes::lane(bound, l), scalar[l])) << "round " << round << " lane " << l;
+    for (int l = 0; l < 4; ++l)
+      EXPECT_TRUE(same_bits(lanes::lane(bound, l), scalar[l])) << "round " << round << " lane " << l;
 #endif
   }
 }
