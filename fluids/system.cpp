@@ -418,7 +418,10 @@ void System::compute_forces() {
     force_pass<false>();
   ParticleSet& p = particles_;
   for (auto& e : extensions_) e->accumulate_forces(*this);
-  if (!walls_in_force_pass_) walls_.apply(p, time_);
+  // Where nothing comes after the walls' force (no colliders), integrate() adds it in its own
+  // team, particle by particle before advancing it: the same operations, one team fewer.
+  walls_in_integrate_ = !walls_in_force_pass_ && colliders_.list.empty();
+  if (!walls_in_force_pass_ && !walls_in_integrate_) walls_.apply(p, time_);
   colliders_.apply(p, dt());
 }
 
@@ -600,6 +603,9 @@ void System::integrate() {
   // With candidate lists, the threads also measure how far their particles have moved since
   // the lists were built (the next step's rebuild check).
   const bool measure = skin_lists_.built_at().size() == particles_.size() && n > 0;
+  const bool walls = walls_in_integrate_;
+  walls_in_integrate_ = false;
+  const std::array<WallPlane, 6> planes = walls ? walls_.planes(time_) : std::array<WallPlane, 6>{};
   constexpr int kMaxThreads = 64;
   std::array<SkinNeighbourLists::Displacements, kMaxThreads> part{};
   int threads_used = 1;
@@ -609,6 +615,10 @@ void System::integrate() {
 #pragma omp single nowait
     threads_used = omp_get_num_threads();
     const auto [first, last] = thread_run();
+    if (walls)  // (compute_forces left the walls' force to this pass)
+      for (Index i = first; i < last; ++i)
+        if (!(particles_.flags[i] & (kFixed | kKinematic)))
+          particles_.acceleration[i] += walls_.acceleration(particles_, i, planes);
     leapfrog_advance_range(particles_, dt_, sim_scale(), dt_prev_, first, last);
     prescribe(first, last);
     if (measure) part[thread] = skin_lists_.displacements(particles_.position, first, last);
