@@ -420,8 +420,7 @@ void System::compute_forces() {
   for (auto& e : extensions_) e->accumulate_forces(*this);
   // Where nothing comes after the walls' force (no colliders), integrate() adds it in its own
   // team, particle by particle before advancing it: the same operations, one team fewer.
-  walls_in_integrate_ = !walls_in_force_pass_ && colliders_.list.empty();
-  if (!walls_in_force_pass_ && !walls_in_integrate_) walls_.apply(p, time_);
+  if (!walls_in_force_pass_ && !walls_in_integrate()) walls_.apply(p, time_);
   colliders_.apply(p, dt());
 }
 
@@ -603,8 +602,7 @@ void System::integrate() {
   // With candidate lists, the threads also measure how far their particles have moved since
   // the lists were built (the next step's rebuild check).
   const bool measure = skin_lists_.built_at().size() == particles_.size() && n > 0;
-  const bool walls = walls_in_integrate_;
-  walls_in_integrate_ = false;
+  const bool walls = walls_in_integrate();
   const std::array<WallPlane, 6> planes = walls ? walls_.planes(time_) : std::array<WallPlane, 6>{};
   constexpr int kMaxThreads = 64;
   std::array<SkinNeighbourLists::Displacements, kMaxThreads> part{};

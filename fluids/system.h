@@ -244,7 +244,8 @@ class System {
   BoxWalls walls_;
   std::array<WallPlane, 6> wall_planes_;  // this step's walls (mirror boundary)
   bool walls_in_force_pass_ = false;       // compute_forces: the force pass adds the walls' force
-  bool walls_in_integrate_ = false;        // compute_forces: integrate() adds it (no colliders after it)
+  // Else, where no colliders come after the walls' force, integrate() adds it.
+  bool walls_in_integrate() const { return !walls_in_force_pass_ && colliders_.list.empty(); }
   Colliders colliders_;
   // What the vectorised force loop reads of each neighbour, one cache line per particle.
   struct alignas(64) ForceInput {
