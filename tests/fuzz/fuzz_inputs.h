@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <string>
 
@@ -32,20 +33,30 @@ inline bool scene_input(const std::uint8_t* data, std::size_t size) {
   }
 }
 
-// Writes the bytes to a scratch file with the given extension, for the readers that open paths.
-inline std::string scratch_file(const std::uint8_t* data, std::size_t size, const std::string& tag,
-                                const std::string& ext) {
-  const std::string path = "/tmp/sph_fuzz_" + tag + "_" + std::to_string(::getpid()) + ext;
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  return path;
-}
+// The bytes in a scratch file with the given extension, for the readers that open paths. The file
+// is removed when the input is done, so a long fuzzing run or a test replay leaves nothing in /tmp.
+class ScratchFile {
+ public:
+  ScratchFile(const std::uint8_t* data, std::size_t size, const std::string& tag, const std::string& ext)
+      : path_("/tmp/sph_fuzz_" + tag + "_" + std::to_string(::getpid()) + ext) {
+    std::ofstream(path_, std::ios::binary)
+        .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  }
+  ~ScratchFile() { std::remove(path_.c_str()); }
+  ScratchFile(const ScratchFile&) = delete;
+  ScratchFile& operator=(const ScratchFile&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 // Particle files: the first byte picks PLY (odd) or CSV (even), the rest is the file.
 inline bool particle_file_input(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return false;
-  const std::string path = scratch_file(data + 1, size - 1, "particles", data[0] & 1 ? ".ply" : ".csv");
+  const ScratchFile file(data + 1, size - 1, "particles", data[0] & 1 ? ".ply" : ".csv");
   try {
-    io::read_particle_file(path);
+    io::read_particle_file(file.path());
     return true;
   } catch (const std::exception&) {
     return false;
@@ -57,10 +68,10 @@ inline bool mesh_file_input(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return false;
   static const char* kExtensions[] = {".obj", ".vtp", ".ply"};
   const int kind = data[0] % 3;
-  const std::string path = scratch_file(data + 1, size - 1, "mesh", kExtensions[kind]);
+  const ScratchFile file(data + 1, size - 1, "mesh", kExtensions[kind]);
   try {
-    if (kind == 0) load_obj_mesh(path, 1.0, Vec3::Zero());
-    else io::read_frame(path);
+    if (kind == 0) load_obj_mesh(file.path(), 1.0, Vec3::Zero());
+    else io::read_frame(file.path());
     return true;
   } catch (const std::exception&) {
     return false;
