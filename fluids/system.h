@@ -217,6 +217,11 @@ class System {
   template <bool kPairViscosity>
   void uniform_fluid_forces();
   void uniform_fluid_forces_single();  // solver.fluid_precision = "single" (AVX2 builds)
+  // Whether particle i (pressure pi) and every neighbour in its row [begin, end) have zero
+  // pressure: the force passes without viscosity then leave the row's pairs out (their terms
+  // are exact zeros; fluids/system_simd.cpp).
+  static bool pressure_free_row(const Real* pressure, Real pi, const Index* index, std::uint32_t begin,
+                                std::uint32_t end);
   Real choose_dt();
   void find_stable_step(StepLimit& out) const;
   void integrate();

@@ -71,6 +71,20 @@ struct Quad {
 };
 }  // namespace
 
+// Whether particle i (pressure pi) and every neighbour of its row [begin, end) have zero
+// pressure. Then, without viscosity, each pair term of a force pass (and of the pairs' mirror
+// images) is an exact zero: p_i q_j + p_j q_j = 0 times a finite kernel gradient, so the row
+// sums to +0 without them. That is the common case of a solid taking part in pressure
+// (pressure clamped at zero): it pushes only where it is compressed, and most of a body
+// pulled, at rest or tearing has no pressure anywhere near. (NaN pressures are not zero.)
+bool System::pressure_free_row(const Real* pressure, Real pi, const Index* index, std::uint32_t begin,
+                               std::uint32_t end) {
+  if (pi != 0) return false;
+  for (std::uint32_t k = begin; k < end; ++k)
+    if (pressure[index[k]] != 0) return false;
+  return true;
+}
+
 // density_pressure_pass<true>, four neighbours at a time (AVX2):
 // rho_i = m_i W(0) + sum_j m_j W_poly6(r_ij) + the mirror images (Muller 2003 eq. 3 with
 // eq. 20), or with number_density_ m_i (W(0) + sum_j W_poly6(r_ij) + images) (Solenthaler
@@ -253,8 +267,10 @@ void System::uniform_fluid_forces() {
         az = _mm256_add_pd(az, tz);
       };
       const std::uint32_t end = ends[i];
+      // (Zero pressure all round: every term below is +-0, the sum stays +0.)
+      const std::uint32_t begin = !viscous && pressure_free_row(pressure, pi, index, offset[i], end) ? end : offset[i];
       Quad q;
-      for (std::uint32_t k = offset[i]; k < end; k += 4) {
+      for (std::uint32_t k = begin; k < end; k += 4) {
         q.at(index, k, end, i);
         __m256d c[8];  // x, y, z, vx, vy, vz, q, p q of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),

@@ -158,8 +158,10 @@ void System::uniform_fluid_forces_single() {
         az = _mm256_add_ps(az, _mm256_and_ps(_mm256_mul_ps(tz, qj), inside));
       };
       const std::uint32_t end = ends[i];
+      // (Zero pressure all round: every term below is +-0, the sum stays +0.)
+      const std::uint32_t begin = !viscous && pressure_free_row(pressure, pi, index, offset[i], end) ? end : offset[i];
       Octet o;
-      for (std::uint32_t k = offset[i]; k < end; k += 8) {
+      for (std::uint32_t k = begin; k < end; k += 8) {
         o.at(index, k, end);
         const Index* j = o.j;
         const __m256 live = o.live;

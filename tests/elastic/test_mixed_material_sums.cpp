@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "common/kernels.h"
 #include "elastic_helpers.h"
@@ -139,6 +140,77 @@ TEST(Viscosity, EachPairTakesTheMeanOfTwoMaterialsViscosities) {
   for (std::size_t i = 0; i < a.size(); ++i)
     differ = std::max(differ, (a.acceleration[i] - own->particles().acceleration[i]).norm());
   EXPECT_GT(differ, 0.1 * shear);
+}
+
+// Two jittered jelly cubes in pressure, the second pushed half a spacing into the first, no
+// gravity, walls far away. A stiff pressure (pressure_stiffness) on a very soft solid
+// (E = 1 Pa): at the first step the elastic forces are round-off, the pressure's are not.
+nlohmann::json pressed_cubes_scene() {
+  auto cube = [](const char* name, Real x0) {
+    return nlohmann::json{{"name", name},
+                          {"material", "jelly"},
+                          {"spacing", 0.01},
+                          {"jitter", 0.2},
+                          {"shape", {{"type", "box"}, {"min", {x0, 0, 0}}, {"max", {x0 + 0.06, 0.06, 0.06}}}}};
+  };
+  return {{"name", "pressed_cubes"},
+          {"units", {{"length", "m"}, {"sim_scale", 1}}},
+          {"solver",
+           {{"dt", 1e-5}, {"steps", 1}, {"gravity", {0, 0, 0}}, {"smoothing_radius", 0.02},
+            {"particle_radius", 0.005}}},
+          {"domain", {{"min", {-1, -1, -1}}, {"max", {1, 1, 1}}, {"mirror", false}}},
+          {"materials",
+           {{"jelly",
+             {{"kind", "elastic"}, {"youngs_modulus", 1.0}, {"poisson_ratio", 0.3}, {"density", 1000},
+              {"in_pressure", true}, {"pressure_stiffness", 400}}}}},
+          {"bodies", {cube("a", 0), cube("b", 0.055)}}};
+}
+
+// A solid's pressure is clamped at zero, so it pushes only where compressed; the force pass
+// leaves out the rows with zero pressure all round (System::pressure_free_row). Every
+// particle's first acceleration must still be the pressure term summed over all pairs,
+// a_i = 1/rho_i sum_j (m_j / rho_j) (-(p_i + p_j)) grad W_spiky (Muller 2003 eq. 10 without
+// the 1/2, as the passes), with rho the number density: also beside a compressed neighbour
+// where its own pressure is zero, and exactly zero where no pressure is near.
+TEST(SolidPressure, PushesOnlyWhereCompressedAsTheDirectSum) {
+  std::unique_ptr<System> system = make_system(pressed_cubes_scene());
+  const ParticleSet& p = system->particles();
+  const Index n = static_cast<Index>(p.size());
+  const Real h = system->smoothing_radius();
+  const SpikyKernel spiky(h);
+  const MaterialInfo& jelly = system->materials().front();
+  std::vector<Real> rho(n), pressure(n);
+  for (Index i = 0; i < n; ++i) {
+    rho[i] = direct_density(*system, i, true);
+    pressure[i] = std::max<Real>(0, jelly.stiffness * (rho[i] - jelly.rest_density));
+  }
+  std::vector<Vec3> expected(n, Vec3::Zero());
+  std::vector<bool> pressure_near(n, false);  // i's or a neighbour's pressure is not zero
+  for (Index i = 0; i < n; ++i)
+    for (Index j = 0; j < n; ++j) {
+      const Vec3 rij = p.position[i] - p.position[j];
+      const Real r = rij.norm();
+      if (j == i || r >= h) continue;
+      expected[i] -= p.mass[j] / rho[j] * (pressure[i] + pressure[j]) * spiky.gradient(rij, r) / rho[i];
+      pressure_near[i] = pressure_near[i] || pressure[i] > 0 || pressure[j] > 0;
+    }
+  // The first step renumbers the particles in cell order: match them by id.
+  std::map<ParticleId, Index> before;
+  for (Index i = 0; i < n; ++i) before[p.id[i]] = i;
+  system->step();
+  Real largest = 0;
+  for (const Vec3& a : expected) largest = std::max(largest, a.norm());
+  ASSERT_GT(largest, 1.0);  // m/s^2: the cubes push each other apart
+  int quiet = 0, pushed_by_neighbours = 0;
+  for (Index k = 0; k < n; ++k) {
+    const Index i = before.at(p.id[k]);
+    EXPECT_LT((p.acceleration[k] - expected[i]).norm(), 1e-9 * largest) << "particle " << p.id[k];
+    quiet += !pressure_near[i];
+    pushed_by_neighbours += pressure[i] == 0 && expected[i].norm() > 0.05 * largest;
+  }
+  // Both kinds of rows are there: with zero pressure all round, and pushed only by others.
+  EXPECT_GT(quiet, 20);
+  EXPECT_GT(pushed_by_neighbours, 5);
 }
 
 }  // namespace
