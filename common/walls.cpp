@@ -1,6 +1,7 @@
 #include "common/walls.h"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace sph {
@@ -42,8 +43,31 @@ std::array<WallPlane, 6> BoxWalls::planes(Real t) const {
   return w;
 }
 
+WallSet BoxWalls::walls_at(Real t) const {
+  WallSet out{planes(t), Vec3::Constant(-std::numeric_limits<Real>::infinity()),
+              Vec3::Constant(std::numeric_limits<Real>::infinity())};
+  // A wall of normal +-e_a at point p pushes x only where fl(fl(+-(x_a - p_a)) s) < reach (s
+  // the scale): x_a beyond p_a +- m, m = reach / s widened by 1e-9, rounds to at least reach
+  // there. The further 1e-9 (|p_a| + m) covers the rounding of the box's own edge.
+  const Real m = 2 * particle_radius / sim_scale * (1 + 1e-9);
+  for (const WallPlane& w : out.planes) {
+    int axis = -1;
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(w.normal[a]) == 1 && w.normal[(a + 1) % 3] == 0 && w.normal[(a + 2) % 3] == 0) axis = a;
+    if (axis < 0 || !std::isfinite(w.point[axis]) || !(m >= 0) || !std::isfinite(m)) {  // tilted: no clear box
+      out.clear_lo.setConstant(std::numeric_limits<Real>::infinity());
+      out.clear_hi.setConstant(-std::numeric_limits<Real>::infinity());
+      return out;
+    }
+    const Real edge = m + 1e-9 * (std::abs(w.point[axis]) + m);
+    if (w.normal[axis] > 0) out.clear_lo[axis] = std::max(out.clear_lo[axis], w.point[axis] + edge);
+    else out.clear_hi[axis] = std::min(out.clear_hi[axis], w.point[axis] - edge);
+  }
+  return out;
+}
+
 void BoxWalls::apply(ParticleSet& p, Real time) const {
-  const auto walls = planes(time);
+  const WallSet walls = walls_at(time);
   const Index n = static_cast<Index>(p.size());
 #pragma omp parallel for schedule(static)
   for (Index i = 0; i < n; ++i)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include "common/particles.h"
 #include "common/scene.h"
@@ -21,6 +22,20 @@ struct WallPlane {
   Vec3 mirror_velocity(const Vec3& v) const { return v - 2 * (v - velocity).dot(normal) * normal; }
 };
 
+// The six walls at one time, and a box where none of them pushes: a particle strictly inside
+// it on every axis is farther than the walls' reach from each of them, with a margin that
+// rounding cannot cross, so their force there is exactly zero without measuring it. (Empty,
+// lo > hi, where a wall is tilted: the sloped floor.)
+struct WallSet {
+  std::array<WallPlane, 6> planes;
+  Vec3 clear_lo = Vec3::Constant(std::numeric_limits<Real>::infinity());  // scene units
+  Vec3 clear_hi = -clear_lo;
+  bool clear_of_walls(const Vec3& x) const {
+    return x.x() > clear_lo.x() && x.y() > clear_lo.y() && x.z() > clear_lo.z() && x.x() < clear_hi.x() &&
+           x.y() < clear_hi.y() && x.z() < clear_hi.z();
+  }
+};
+
 struct BoxWalls {
   DomainSettings domain;
   Real particle_radius = 0.004;  // metres: a wall pushes within 2 radii of its plane
@@ -32,19 +47,21 @@ struct BoxWalls {
 
   // The six walls at time t: x min, x max, y min, y max, z min (the floor), z max.
   std::array<WallPlane, 6> planes(Real t) const;
+  WallSet walls_at(Real t) const;  // planes(t) and the box clear of them
 
   // FLUIDS v.2 wall force, per wall: a += (k d - c (v - v_wall).n) n, with d the penetration
   // in metres of the particle's 2-radius shell, applied only while d > 0.
   void apply(ParticleSet& particles, Real time) const;
   // The acceleration apply() adds to particle i (not fixed or kinematic), from the walls at
-  // its time (planes(time)), in wall order: a pass that sets i's acceleration can add it
+  // its time (walls_at(time)), in wall order: a pass that sets i's acceleration can add it
   // there instead, with the same bits.
-  Vec3 acceleration(const ParticleSet& particles, Index i, const std::array<WallPlane, 6>& walls) const {
+  Vec3 acceleration(const ParticleSet& particles, Index i, const WallSet& walls) const {
+    Vec3 a = Vec3::Zero();
+    if (walls.clear_of_walls(particles.position[i])) return a;  // (most particles)
     const Real reach = 2 * particle_radius;  // metres
     const Real k = domain.wall_stiffness, c = domain.wall_damping;
     const Vec3& v = particles.velocity_eval[i];
-    Vec3 a = Vec3::Zero();
-    for (const WallPlane& w : walls) {
+    for (const WallPlane& w : walls.planes) {
       const Real d = reach - w.distance(particles.position[i]) * sim_scale;
       if (d > 0) a += (k * d - c * (v - w.velocity).dot(w.normal)) * w.normal;
     }

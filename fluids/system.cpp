@@ -603,7 +603,7 @@ void System::integrate() {
   // the lists were built (the next step's rebuild check).
   const bool measure = skin_lists_.built_at().size() == particles_.size() && n > 0;
   const bool walls = walls_in_integrate();
-  const std::array<WallPlane, 6> planes = walls ? walls_.planes(time_) : std::array<WallPlane, 6>{};
+  const WallSet planes = walls ? walls_.walls_at(time_) : WallSet{};
   constexpr int kMaxThreads = 64;
   std::array<SkinNeighbourLists::Displacements, kMaxThreads> part{};
   int threads_used = 1;

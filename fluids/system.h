@@ -206,7 +206,7 @@ class System {
   // The acceleration a vectorised force pass sets for particle i from its SPH sum: with the
   // walls' force added where compute_forces asked for it (walls_in_force_pass_), which is
   // what walls_.apply() would add after the pass, with the same bits, but without its sweep.
-  Vec3 fluid_acceleration(Index i, const Vec3& a_sph, const std::array<WallPlane, 6>& walls) const {
+  Vec3 fluid_acceleration(Index i, const Vec3& a_sph, const WallSet& walls) const {
     Vec3 a = total_acceleration(i, a_sph);
     if (walls_in_force_pass_ && !(particles_.flags[i] & (kFixed | kKinematic)))
       a += walls_.acceleration(particles_, i, walls);

@@ -204,7 +204,7 @@ void System::uniform_fluid_forces() {
   const std::uint32_t* offset = neighbours_.offset.data();
   const std::uint32_t* ends = neighbours_.ends();
   const Index* index = neighbours_.index.data();
-  const std::array<WallPlane, 6> box_walls = walls_.planes(time_);  // (for fluid_acceleration)
+  const WallSet box_walls = walls_.walls_at(time_);  // (for fluid_acceleration)
   force_input_.resize(n);
   ForceInput* in = force_input_.data();
   const Real* pressure = force_pressure();

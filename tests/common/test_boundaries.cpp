@@ -1,7 +1,9 @@
 // Box walls, colliders and handle paths.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "common/colliders.h"
 #include "common/handles.h"
@@ -40,6 +42,52 @@ TEST(BoxWalls, SlopedFloorPushesAlongItsNormal) {
   const Vec3 n = Vec3(-0.5, 0, 1).normalized();
   EXPECT_NEAR(p.acceleration[0].dot(n), w.domain.wall_stiffness * 1.0, 1e-9);
   EXPECT_NEAR((p.acceleration[0] - p.acceleration[0].dot(n) * n).norm(), 0, 1e-9);
+}
+
+// Whether any wall pushes x: its penalty shell, measured wall by wall as acceleration() does.
+bool some_wall_pushes(const BoxWalls& box, const WallSet& walls, const Vec3& x) {
+  for (const WallPlane& w : walls.planes)
+    if (2 * box.particle_radius - w.distance(x) * box.sim_scale > 0) return true;
+  return false;
+}
+
+// The box clear of walls lets acceleration() skip measuring the walls: no point inside it may
+// be within any wall's reach, however its coordinates round, also for a domain far from the
+// origin and a moving wall; and it is not much smaller than the walls allow.
+TEST(BoxWalls, TheBoxClearOfWallsHoldsNoPointAWallReaches) {
+  BoxWalls box;
+  box.domain.min = Vec3(1e5, -3, 0.1);
+  box.domain.max = Vec3(1e5 + 10, 7, 10.1);
+  box.domain.wall_motion = WallMotion{1, true, 2.0, 0.5, 0.0};
+  box.particle_radius = 0.004;
+  box.sim_scale = 0.01;  // reach 0.8 scene units
+  const WallSet walls = box.walls_at(0.7);
+  const Real reach = 2 * box.particle_radius / box.sim_scale;
+  int clear = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    for (const bool upper : {false, true}) {
+      const WallPlane& w = walls.planes[2 * axis + upper];
+      // Points across the shell's edge and across the box's, a few ulps apart, elsewhere well
+      // inside the domain.
+      const Real shell_edge = w.point[axis] + (upper ? -reach : reach);
+      const Real box_edge = upper ? walls.clear_hi[axis] : walls.clear_lo[axis];
+      for (const Real edge : {shell_edge, box_edge})
+        for (int step = -2000; step <= 2000; ++step) {
+          Vec3 x = 0.5 * (box.domain.min + box.domain.max);
+          x[axis] = edge + step * 4 * std::numeric_limits<Real>::epsilon() * std::max<Real>(1, std::abs(edge));
+          if (walls.clear_of_walls(x)) {
+            ++clear;
+            EXPECT_FALSE(some_wall_pushes(box, walls, x)) << "axis " << axis << ", step " << step;
+          }
+        }
+      Vec3 near_edge = 0.5 * (box.domain.min + box.domain.max);  // 1% of the reach beyond the shell
+      near_edge[axis] = w.point[axis] + (upper ? -1.01 : 1.01) * reach;
+      EXPECT_TRUE(walls.clear_of_walls(near_edge)) << "axis " << axis;
+    }
+  EXPECT_GT(clear, 6 * 1000);  // (about half the points across each box edge)
+  // The sloped floor is tilted: no box, every particle measured.
+  box.domain.floor_slope = 0.1;
+  EXPECT_FALSE(box.walls_at(0.7).clear_of_walls(0.5 * (box.domain.min + box.domain.max)));
 }
 
 TEST(BoxWalls, MovingWallStartsAtRestAndReachesItsAmplitude) {
