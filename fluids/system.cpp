@@ -562,12 +562,20 @@ Vec3 System::handle_load(std::size_t h) const {
 
 // The handle particles push the rest with minus the force they feel from it; over this step
 // that does -m (a - g) . v dt of work, v the path's velocity (midpoint of the step).
+void System::handle_paths_at(Real t) {
+  handle_at_.resize(scene_.handles.size());  // (allocates at the first step only)
+  for (std::size_t h = 0; h < scene_.handles.size(); ++h) {
+    const std::vector<Keyframe>& path = scene_.handles[h].path;
+    handle_at_[h] = {path_offset(path, t), path_velocity(path, t) * sim_scale()};
+  }
+}
+
 void System::account_handle_work() {
-  const Real t_mid = time_ + 0.5 * dt();
+  handle_paths_at(time_ + 0.5 * dt());
   Real work = 0;
   for (std::size_t i = 0; i < particles_.size(); ++i) {
     if (handle_of_[i] < 0) continue;
-    const Vec3 v = path_velocity(scene_.handles[handle_of_[i]].path, t_mid) * sim_scale();  // m/s
+    const Vec3& v = handle_at_[handle_of_[i]].velocity;  // m/s
     work -= particles_.mass[i] * (particles_.acceleration[i] - scene_.solver.gravity).dot(v);
   }
   external_work_ += work * dt();
@@ -582,19 +590,18 @@ Real System::potential_energy() const {
 
 void System::integrate() {
   // Handles and fixed particles: positions prescribed, velocity that of the path.
-  const Real t_next = time_ + dt();
   const Index n = static_cast<Index>(particles_.size());
+  handle_paths_at(time_ + dt());
   auto prescribe = [&](Index first, Index last) {
     for (Index i = first; i < last; ++i) {
       if (particles_.flags[i] & kFixed) {
         particles_.velocity[i].setZero();
         particles_.velocity_eval[i].setZero();
       } else if (handle_of_[i] >= 0) {
-        const auto& path = scene_.handles[handle_of_[i]].path;
-        particles_.position[i] = anchor_[i] + path_offset(path, t_next);
-        const Vec3 v = path_velocity(path, t_next) * sim_scale();
-        particles_.velocity[i] = v;
-        particles_.velocity_eval[i] = v;
+        const HandleAt& handle = handle_at_[handle_of_[i]];
+        particles_.position[i] = anchor_[i] + handle.offset;
+        particles_.velocity[i] = handle.velocity;
+        particles_.velocity_eval[i] = handle.velocity;
       }
     }
   };

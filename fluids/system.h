@@ -235,6 +235,13 @@ class System {
   ParticleSet particles_;
   std::vector<std::int32_t> handle_of_;
   std::vector<Vec3> anchor_;
+  // Scratch per handle: its path's offset (scene units) and velocity (m/s) at one time,
+  // evaluated once per step for all of its particles (handle_paths_at).
+  struct HandleAt {
+    Vec3 offset, velocity;
+  };
+  std::vector<HandleAt> handle_at_;
+  void handle_paths_at(Real t);
   std::vector<Real> emitter_mass_;
   std::vector<Real> emitter_accumulator_;
   std::vector<std::uint8_t> drain_keep_;  // drain(): which particles stay
