@@ -151,7 +151,7 @@ RotationSteps<T> newton_rotation(const M3<T>& A, const M3<T>& guess_T, int max_i
   T flip = out.RT(0, 0) * A(0, 0);
   for (int k = 1; k < 9; ++k) flip = flip + out.RT(k / 3, k % 3) * A(k % 3, k / 3);
   out.converged = converged;
-  out.svd_needed = valid & (!converged | (flip < 0));
+  out.svd_needed = valid & ((!converged) | (flip < 0));
   return out;
 }
 

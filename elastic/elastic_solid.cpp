@@ -573,7 +573,7 @@ void scatter_padded_columns(const corotated::M3<T>& m, Real* const* out, int cou
 template <class T>
 void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
   const int count = group.count;
-  Real *rotation[4], *strain[4], *stress[4], *Q[4], *P[4];
+  Real *rotation[4] = {}, *strain[4] = {}, *stress[4] = {}, *Q[4] = {}, *P[4] = {};  // (lanes past count unused)
   for (int l = 0; l < count; ++l) {
     const Index s = group.slot[l];
     rotation[l] = rotation_[s].data(), strain[l] = strain_[s].data(), stress[l] = stress_[s].data();

@@ -102,7 +102,7 @@ Outcome run_cantilever(const std::string& source_dir, const Setting& s) {
 
   Outcome o;
   o.particles = static_cast<long>(system->particles().size());
-  o.error_unit = "%";
+  o.error_unit = std::string("%");  // (not from the literal: GCC 12 warns falsely, -Wrestrict)
   // The particle nearest the tip of the centre line, followed by id through renumbering.
   const Index tip_index = nearest_particle(*system, Vec3(L, t / 2, t / 2));
   const ParticleId tip = system->particles().id[tip_index];
@@ -161,7 +161,7 @@ Outcome run_dam_break(const std::string& source_dir, const Setting& s) {
 
   Outcome o;
   o.particles = static_cast<long>(system->particles().size());
-  o.error_unit = "%";
+  o.error_unit = std::string("%");  // (not from the literal: GCC 12 warns falsely, -Wrestrict)
   Real error = 0;
   std::string detail = "Z";
   for (int k = 0; k < 3; ++k) {

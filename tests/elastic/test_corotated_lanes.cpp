@@ -187,9 +187,10 @@ TEST(CorotatedLanes, StressBoundAgreesBitForBitWithTheScalarBound) {
     Real scalar[4];
     for (int l = 0; l < 4; ++l) scalar[l] = gershgorin_stress_bound<Real>(m[l]);
     // The bound is an upper bound of the largest eigenvalue (where finite).
-    if (round > 3)
+    if (round > 3) {
       for (int l = 0; l < 4; ++l)
         EXPECT_GE(scalar[l], Eigen::SelfAdjointEigenSolver<Mat3>(m[l]).eigenvalues()[2] * (1 - 1e-12));
+    }
 #if defined(__AVX2__)
     M3<lanes::Lanes> four;
     for (int r = 0; r < 3; ++r)
