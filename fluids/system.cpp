@@ -560,8 +560,6 @@ Vec3 System::handle_load(std::size_t h) const {
   return f;
 }
 
-// The handle particles push the rest with minus the force they feel from it; over this step
-// that does -m (a - g) . v dt of work, v the path's velocity (midpoint of the step).
 void System::handle_paths_at(Real t) {
   handle_at_.resize(scene_.handles.size());  // (allocates at the first step only)
   for (std::size_t h = 0; h < scene_.handles.size(); ++h) {
@@ -570,6 +568,8 @@ void System::handle_paths_at(Real t) {
   }
 }
 
+// The handle particles push the rest with minus the force they feel from it; over this step
+// that does -m (a - g) . v dt of work, v the path's velocity (midpoint of the step).
 void System::account_handle_work() {
   handle_paths_at(time_ + 0.5 * dt());
   Real work = 0;

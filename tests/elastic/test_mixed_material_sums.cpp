@@ -171,7 +171,8 @@ nlohmann::json pressed_cubes_scene() {
 // particle's first acceleration must still be the pressure term summed over all pairs,
 // a_i = 1/rho_i sum_j (m_j / rho_j) (-(p_i + p_j)) grad W_spiky (Muller 2003 eq. 10 without
 // the 1/2, as the passes), with rho the number density: also beside a compressed neighbour
-// where its own pressure is zero, and exactly zero where no pressure is near.
+// where its own pressure is zero, and zero where no pressure is near (to the round-off of the
+// elastic forces, the only other force here).
 TEST(SolidPressure, PushesOnlyWhereCompressedAsTheDirectSum) {
   std::unique_ptr<System> system = make_system(pressed_cubes_scene());
   const ParticleSet& p = system->particles();
