@@ -60,7 +60,9 @@ TEST(LocalSkinTest, AStretchedOrTornBlockKeepsItsCandidates) {
       LocalSkinTest test;
       test.prepare(x0, kCandidate);
       ASSERT_FALSE(a_non_candidate_came_within_radius(x0, x));
-      if (strain + opening > 0) ASSERT_GT(displacement_box_diagonal(x0, x), kSkin);  // the global test would rebuild
+      if (strain + opening > 0) {
+        ASSERT_GT(displacement_box_diagonal(x0, x), kSkin);  // the global test would rebuild
+      }
       EXPECT_TRUE(test.holds(x0, x, kRadius, kCandidate)) << "strain " << strain << ", opening " << opening;
     }
   }
@@ -119,7 +121,9 @@ TEST(LocalSkinTest, NeverHoldsWhereAPairWasMissedAndAgreesAcrossThreadCounts) {
     const bool two = test.holds(x0, x, kRadius, kCandidate);
     EXPECT_EQ(one, two) << trial;
     const bool truth = a_non_candidate_came_within_radius(x0, x);
-    if (one) EXPECT_FALSE(truth) << "trial " << trial << ": held with a pair missed";
+    if (one) {
+      EXPECT_FALSE(truth) << "trial " << trial << ": held with a pair missed";
+    }
     held += one;
     missed += truth;
   }

@@ -549,10 +549,12 @@ TEST(SpatialHash, StagedBuildHasTheSameRows) {
         EXPECT_TRUE(staged.distance.empty());
         for (const auto& block : staged.blocks_) EXPECT_EQ(block.index.capacity(), 0u);
       }
-      if (room == 2 * total)
+      if (room == 2 * total) {
         for (const auto& block : staged.blocks_) EXPECT_NE(block.staged, NeighbourList::Block::kNotStaged) << t;
-      if (room == 0)
+      }
+      if (room == 0) {
         for (const auto& block : staged.blocks_) EXPECT_EQ(block.staged, NeighbourList::Block::kNotStaged) << t;
+      }
     }
   }
   omp_set_num_threads(saved);
