@@ -4,6 +4,8 @@
 // fluids/pressure_correction.cpp), four neighbours at a time.
 #include <immintrin.h>
 
+#include <atomic>
+
 #include "fluids/system.h"
 
 #include "common/neighbour_filter.h"
@@ -208,18 +210,25 @@ void System::uniform_fluid_forces() {
   force_input_.resize(n);
   ForceInput* in = force_input_.data();
   const Real* pressure = force_pressure();
+  std::atomic<bool> pressure_somewhere{false};  // some particle's pressure is not zero
 #pragma omp parallel
   {
     // Each particle writes only its own slots; each thread takes the same balanced run of
     // particles every step (neighbour_filter::balanced_share_start), and packs their inputs.
     const auto [first, last] = thread_run();
+    bool pressure_here = false;
     for (Index i = first; i < last; ++i) {
       const Real q = p.mass[i] / p.density[i];
       in[i] = {p.position[i].x() * scale, p.position[i].y() * scale, p.position[i].z() * scale,
                p.velocity_eval[i].x(), p.velocity_eval[i].y(), p.velocity_eval[i].z(), q, pressure[i] * q};
       if (kPairViscosity) force_viscosity_[i] = materials_[p.material[i]].viscosity;
+      pressure_here = pressure_here || pressure[i] != 0;
     }
+    if (pressure_here) pressure_somewhere.store(true, std::memory_order_relaxed);
 #pragma omp barrier
+    // Without viscosity and with no pressure anywhere (a solid nowhere compressed), every row
+    // is pressure-free (pressure_free_row) without looking.
+    const bool rows_to_sum = viscous || pressure_somewhere.load(std::memory_order_relaxed);
     for (Index i = first; i < last; ++i) {
       const ForceInput& own = in[i];
       const Real mu_i = kPairViscosity ? mu_of[i] : mu;
@@ -268,7 +277,8 @@ void System::uniform_fluid_forces() {
       };
       const std::uint32_t end = ends[i];
       // (Zero pressure all round: every term below is +-0, the sum stays +0.)
-      const std::uint32_t begin = !viscous && pressure_free_row(pressure, pi, index, offset[i], end) ? end : offset[i];
+      const std::uint32_t begin =
+          !rows_to_sum || (!viscous && pressure_free_row(pressure, pi, index, offset[i], end)) ? end : offset[i];
       Quad q;
       for (std::uint32_t k = begin; k < end; k += 4) {
         q.at(index, k, end, i);

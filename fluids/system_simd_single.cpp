@@ -8,6 +8,7 @@
 #include <immintrin.h>
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 
 #include "fluids/system.h"
@@ -102,16 +103,21 @@ void System::uniform_fluid_forces_single() {
   force_input_single_.resize(n);
   ForceInputSingle* in = force_input_single_.data();
   const Real* pressure = force_pressure();
+  std::atomic<bool> pressure_somewhere{false};  // (as in uniform_fluid_forces)
 #pragma omp parallel
   {
     const auto [first, last] = thread_run();  // (and packs their inputs)
+    bool pressure_here = false;
     for (Index i = first; i < last; ++i) {
       const Vec3 &x = p.position[i], &v = p.velocity_eval[i];
       in[i] = {static_cast<float>(x.x()), static_cast<float>(x.y()),  static_cast<float>(x.z()),
                static_cast<float>(v.x()), static_cast<float>(v.y()),  static_cast<float>(v.z()),
                static_cast<float>(pressure[i]), static_cast<float>(p.mass[i] / p.density[i])};
+      pressure_here = pressure_here || pressure[i] != 0;
     }
+    if (pressure_here) pressure_somewhere.store(true, std::memory_order_relaxed);
 #pragma omp barrier
+    const bool rows_to_sum = viscous || pressure_somewhere.load(std::memory_order_relaxed);
     for (Index i = first; i < last; ++i) {
       const Vec3& xi = p.position[i];
       const Real pi = pressure[i], rhoi = p.density[i];
@@ -159,7 +165,8 @@ void System::uniform_fluid_forces_single() {
       };
       const std::uint32_t end = ends[i];
       // (Zero pressure all round: every term below is +-0, the sum stays +0.)
-      const std::uint32_t begin = !viscous && pressure_free_row(pressure, pi, index, offset[i], end) ? end : offset[i];
+      const std::uint32_t begin =
+          !rows_to_sum || (!viscous && pressure_free_row(pressure, pi, index, offset[i], end)) ? end : offset[i];
       Octet o;
       for (std::uint32_t k = begin; k < end; k += 8) {
         o.at(index, k, end);
