@@ -610,7 +610,7 @@ void System::integrate() {
   // the lists were built (the next step's rebuild check).
   const bool measure = skin_lists_.built_at().size() == particles_.size() && n > 0;
   const bool walls = walls_in_integrate();
-  const WallSet planes = walls ? walls_.walls_at(time_) : WallSet{};
+  const WallSet walls_now = walls ? walls_.walls_at(time_) : WallSet{};
   constexpr int kMaxThreads = 64;
   std::array<SkinNeighbourLists::Displacements, kMaxThreads> part{};
   int threads_used = 1;
@@ -623,7 +623,7 @@ void System::integrate() {
     if (walls)  // (compute_forces left the walls' force to this pass)
       for (Index i = first; i < last; ++i)
         if (!(particles_.flags[i] & (kFixed | kKinematic)))
-          particles_.acceleration[i] += walls_.acceleration(particles_, i, planes);
+          particles_.acceleration[i] += walls_.acceleration(particles_, i, walls_now);
     leapfrog_advance_range(particles_, dt_, sim_scale(), dt_prev_, first, last);
     prescribe(first, last);
     if (measure) part[thread] = skin_lists_.displacements(particles_.position, first, last);
