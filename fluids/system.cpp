@@ -302,8 +302,7 @@ void System::step() {
   const auto t5 = Clock::now();
   times_.forces += std::chrono::duration<double>(t5 - t4).count();
 
-  // 6. Leapfrog for every moving particle; handles follow their paths.
-  if (!scene_.handles.empty()) account_handle_work();
+  // 6. Leapfrog for every moving particle; handles follow their paths (and count their work).
   integrate();
   time_ += dt();
   ++steps_;
@@ -560,25 +559,24 @@ Vec3 System::handle_load(std::size_t h) const {
   return f;
 }
 
-void System::handle_paths_at(Real t) {
-  handle_at_.resize(scene_.handles.size());  // (allocates at the first step only)
+void System::handle_paths_at(Real t, std::vector<HandleAt>& out) const {
+  out.resize(scene_.handles.size());  // (allocates at the first step only)
   for (std::size_t h = 0; h < scene_.handles.size(); ++h) {
     const std::vector<Keyframe>& path = scene_.handles[h].path;
-    handle_at_[h] = {path_offset(path, t), path_velocity(path, t) * sim_scale()};
+    out[h] = {path_offset(path, t), path_velocity(path, t) * sim_scale()};
   }
 }
 
 // The handle particles push the rest with minus the force they feel from it; over this step
-// that does -m (a - g) . v dt of work, v the path's velocity (midpoint of the step).
-void System::account_handle_work() {
-  handle_paths_at(time_ + 0.5 * dt());
-  Real work = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
+// that does -m (a - g) . v dt of work, v the path's velocity (midpoint of the step): the
+// terms of the particles [first, last) in `terms`, in particle order.
+void System::collect_handle_work(Index first, Index last, std::vector<Real>& terms) const {
+  terms.clear();
+  for (Index i = first; i < last; ++i) {
     if (handle_of_[i] < 0) continue;
-    const Vec3& v = handle_at_[handle_of_[i]].velocity;  // m/s
-    work -= particles_.mass[i] * (particles_.acceleration[i] - scene_.solver.gravity).dot(v);
+    const Vec3& v = handle_midstep_[handle_of_[i]].velocity;  // m/s
+    terms.push_back(particles_.mass[i] * (particles_.acceleration[i] - scene_.solver.gravity).dot(v));
   }
-  external_work_ += work * dt();
 }
 
 Real System::potential_energy() const {
@@ -591,7 +589,9 @@ Real System::potential_energy() const {
 void System::integrate() {
   // Handles and fixed particles: positions prescribed, velocity that of the path.
   const Index n = static_cast<Index>(particles_.size());
-  handle_paths_at(time_ + dt());
+  const bool handles = !scene_.handles.empty();
+  if (handles) handle_paths_at(time_ + 0.5 * dt(), handle_midstep_);
+  handle_paths_at(time_ + dt(), handle_at_);
   auto prescribe = [&](Index first, Index last) {
     for (Index i = first; i < last; ++i) {
       if (particles_.flags[i] & kFixed) {
@@ -614,12 +614,18 @@ void System::integrate() {
   constexpr int kMaxThreads = 64;
   std::array<SkinNeighbourLists::Displacements, kMaxThreads> part{};
   int threads_used = 1;
-#pragma omp parallel if (n > 4096) num_threads(std::min(omp_get_max_threads(), kMaxThreads))
+  const int team = std::min(omp_get_max_threads(), kMaxThreads);
+  if (handles && handle_work_.size() < static_cast<std::size_t>(team)) handle_work_.resize(team);
+#pragma omp parallel if (n > 4096) num_threads(team)
   {
     const int thread = omp_get_thread_num();
 #pragma omp single nowait
     threads_used = omp_get_num_threads();
     const auto [first, last] = thread_run();
+    // The handles' work from the accelerations before the walls' force, each thread its own
+    // particles' (a serial pass over every particle read the other cores' accelerations, and
+    // their next writes to those lines then waited on it).
+    if (handles) collect_handle_work(first, last, handle_work_[thread]);
     if (walls)  // (compute_forces left the walls' force to this pass)
       for (Index i = first; i < last; ++i)
         if (!(particles_.flags[i] & (kFixed | kKinematic)))
@@ -627,6 +633,14 @@ void System::integrate() {
     leapfrog_advance_range(particles_, dt_, sim_scale(), dt_prev_, first, last);
     prescribe(first, last);
     if (measure) part[thread] = skin_lists_.displacements(particles_.position, first, last);
+  }
+  if (handles) {
+    // The threads' runs follow each other in particle order: the sum has the same order,
+    // and so the same bits, at any thread count.
+    Real work = 0;
+    for (int t = 0; t < threads_used; ++t)
+      for (Real term : handle_work_[t]) work -= term;
+    external_work_ += work * dt();
   }
   moved_ = {};
   if (measure) {

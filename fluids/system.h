@@ -225,7 +225,7 @@ class System {
   Real choose_dt();
   void find_stable_step(StepLimit& out) const;
   void integrate();
-  void account_handle_work();
+  void collect_handle_work(Index first, Index last, std::vector<Real>& terms) const;
   void emit();
   void drain();
   void particles_changed(const std::vector<Index>& old_to_new);
@@ -236,12 +236,14 @@ class System {
   std::vector<std::int32_t> handle_of_;
   std::vector<Vec3> anchor_;
   // Scratch per handle: its path's offset (scene units) and velocity (m/s) at one time,
-  // evaluated once per step for all of its particles (handle_paths_at).
+  // evaluated once per step for all of its particles (handle_paths_at): at the step's end
+  // and at its midpoint (for the handles' work).
   struct HandleAt {
     Vec3 offset, velocity;
   };
-  std::vector<HandleAt> handle_at_;
-  void handle_paths_at(Real t);
+  std::vector<HandleAt> handle_at_, handle_midstep_;
+  void handle_paths_at(Real t, std::vector<HandleAt>& out) const;
+  std::vector<std::vector<Real>> handle_work_;  // scratch per thread: collect_handle_work's terms
   std::vector<Real> emitter_mass_;
   std::vector<Real> emitter_accumulator_;
   std::vector<std::uint8_t> drain_keep_;  // drain(): which particles stay
