@@ -75,11 +75,22 @@ CaseRun run_case(const BenchCase& c, const std::string& root, int threads, long 
   std::vector<double> step_ms;
   step_ms.reserve(timed);
   const PhaseTimes before = system->phase_times();
+  const System& observed = *system;  // (the non-const particles() would void the step's own displacement check)
+  double rebuild_sum = 0, other_sum = 0;
   for (long s = 0; s < timed; ++s) {
+    const long rebuilds = observed.skin_lists().rebuilds();
     const auto t0 = std::chrono::steady_clock::now();
     system->step();
     step_ms.push_back(ms_since(t0));
+    if (observed.skin_lists().rebuilds() != rebuilds) {
+      ++r.rebuild_steps;
+      rebuild_sum += step_ms.back();
+    } else {
+      other_sum += step_ms.back();
+    }
   }
+  if (r.rebuild_steps > 0) r.rebuild_step_ms_mean = rebuild_sum / static_cast<double>(r.rebuild_steps);
+  if (timed > r.rebuild_steps) r.other_step_ms_mean = other_sum / static_cast<double>(timed - r.rebuild_steps);
   const PhaseTimes& after = system->phase_times();
   const double to_ms_per_step = timed > 0 ? 1e3 / static_cast<double>(timed) : 0;
   r.phase_ms = {.hash = (after.hash - before.hash) * to_ms_per_step,

@@ -95,6 +95,13 @@ std::string markdown_table(const std::vector<std::string>& header, const std::ve
   return out.str();
 }
 
+// "N x M": N of the timed steps rebuilt the neighbour candidates, taking M ms each on average
+// ("-" without lists or rebuilds).
+std::string rebuilds_text(const CaseRun& run) {
+  if (run.rebuild_steps == 0) return "-";
+  return std::to_string(run.rebuild_steps) + " x " + ms_text(run.rebuild_step_ms_mean);
+}
+
 }  // namespace
 
 const CaseRun& speedup_base(const CaseResult& r) {
@@ -145,9 +152,10 @@ std::string machine_line(const nlohmann::json& machine) {
 }
 
 std::string format_table(const std::vector<CaseResult>& results) {
-  const std::vector<std::string> header = {"case",     "particles", "threads", "ms/step", "p25-p75",   "min-max",
-                                           "ns/p-step", "hash",     "density", "state",   "topology",  "forces",
-                                           "integrate", "emit",     "B/particle", "speed-up"};
+  const std::vector<std::string> header = {"case",      "particles", "threads",  "ms/step",    "p25-p75",
+                                           "min-max",   "rebuilds",  "ns/p-step", "hash",       "density",
+                                           "state",     "topology",  "forces",    "integrate",  "emit",
+                                           "B/particle", "speed-up"};
   std::vector<std::vector<std::string>> rows;
   for (const CaseResult& r : results) {
     const CaseRun& base = speedup_base(r);
@@ -158,7 +166,7 @@ std::string format_table(const std::vector<CaseResult>& results) {
       if (&run != &base && s.median > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", base.step_ms.median / s.median);
       rows.push_back({r.bench_case->name, count_text(static_cast<double>(run.particles)), std::to_string(run.threads),
                       ms_text(s.median), ms_text(s.p25) + "-" + ms_text(s.p75), ms_text(s.min) + "-" + ms_text(s.max),
-                      count_text(ns_per_particle_step(run)), ms_text(p.hash, true), ms_text(p.density, true),
+                      rebuilds_text(run), count_text(ns_per_particle_step(run)), ms_text(p.hash, true), ms_text(p.density, true),
                       ms_text(p.state, true), ms_text(p.topology, true), ms_text(p.forces, true),
                       ms_text(p.integrate, true), ms_text(p.emit, true), count_text(bytes_per_particle(run)), speedup});
     }
@@ -217,6 +225,9 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
                                      {"max", s.max}}},
                       {"ns_per_particle_step", ns_per_particle_step(run)},
                       {"phase_ms_per_step", run.phase_ms},
+                      {"rebuild_steps", run.rebuild_steps},
+                      {"rebuild_step_ms_mean", run.rebuild_step_ms_mean},
+                      {"other_step_ms_mean", run.other_step_ms_mean},
                       // The mean step less its phases: the step's own bookkeeping and timer reads.
                       {"other_ms_per_step", s.mean - run.phase_ms.sum()},
                       {"peak_bytes", run.peak_bytes},

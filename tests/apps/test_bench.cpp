@@ -25,6 +25,23 @@ long particles_built(const json& c) {
   return static_cast<long>(build_system(bench::load_case_scene(rebuilt, SPH_SOURCE_DIR))->particles().size());
 }
 
+// The steps with and without a rebuild of the neighbour candidates split the timed steps,
+// and their means weigh up to the mean step.
+void expect_rebuild_split(const json& run, long timed) {
+  const long rebuilds = run["rebuild_steps"].get<long>();
+  EXPECT_GE(rebuilds, 0);
+  EXPECT_LE(rebuilds, timed);
+  const double with = run["rebuild_step_ms_mean"].get<double>(), without = run["other_step_ms_mean"].get<double>();
+  if (rebuilds == 0) {
+    EXPECT_EQ(with, 0);
+  }
+  if (rebuilds == timed) {
+    EXPECT_EQ(without, 0);
+  }
+  const double mean = run["ms_per_step_mean"].get<double>();
+  EXPECT_NEAR(with * rebuilds + without * (timed - rebuilds), mean * timed, 1e-9 * mean * timed);
+}
+
 TEST(Bench, QuickRunWritesTheTableAndAConsistentJson) {
   TempDir dir("bench");
   const std::string file = (dir.path / "bench.json").string();
@@ -88,6 +105,10 @@ TEST(Bench, QuickRunWritesTheTableAndAConsistentJson) {
       }
       EXPECT_LE(phases, mean * (1 + 1e-3));
       EXPECT_NEAR(run["other_ms_per_step"].get<double>(), mean - phases, 1e-9 * mean);
+      expect_rebuild_split(run, c["timed_steps"].get<long>());
+      if (name == "elastic_block/24k") {
+        EXPECT_EQ(run["rebuild_steps"], 0);  // no neighbour lists to rebuild
+      }
 
       EXPECT_GT(run["peak_bytes"].get<double>(), 0);
       const double peak = run["peak_bytes"].get<double>();
@@ -124,6 +145,24 @@ TEST(Bench, CasesAndStepsCanBeChosen) {
   EXPECT_EQ(j["cases"][0]["speedup_base_threads"], 2);  // no 1-thread run: relative to the fewest threads
   ASSERT_EQ(j["cases"][0]["runs"].size(), 1u);
   EXPECT_EQ(j["cases"][0]["runs"][0]["speedup"], 1.0);
+}
+
+// 120 steps of the collapsing 10k column rebuild its candidates at least once (the step
+// after the lists' skin is used up); the table says how many and how long they took.
+TEST(Bench, CountsTheStepsThatRebuildTheNeighbourLists) {
+  TempDir dir("bench_rebuilds");
+  const std::string file = (dir.path / "b.json").string();
+  const auto r = run_sph("bench --quick --cases 'scaling/10k$' --threads 1 --steps 120 --json " + file);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(read_text(file));
+  ASSERT_EQ(j["cases"].size(), 1u);
+  const json& run = j["cases"][0]["runs"][0];
+  const long rebuilds = run["rebuild_steps"].get<long>();
+  EXPECT_GE(rebuilds, 1);
+  EXPECT_LT(rebuilds, 120);
+  expect_rebuild_split(run, 120);
+  const std::string cell = std::to_string(rebuilds) + " x ";
+  EXPECT_NE(r.out.find(cell), std::string::npos) << r.out;
 }
 
 TEST(Bench, BadOptionsExitTwoBeforeRunningAnything) {
