@@ -76,7 +76,7 @@ CaseRun run_case(const BenchCase& c, const std::string& root, int threads, long 
   step_ms.reserve(timed);
   const PhaseTimes before = system->phase_times();
   const System& observed = *system;  // (the non-const particles() would void the step's own displacement check)
-  double rebuild_sum = 0, other_sum = 0;
+  double rebuild_sum = 0, no_rebuild_sum = 0;
   for (long s = 0; s < timed; ++s) {
     const long rebuilds = observed.skin_lists().rebuilds();
     const auto t0 = std::chrono::steady_clock::now();
@@ -86,11 +86,12 @@ CaseRun run_case(const BenchCase& c, const std::string& root, int threads, long 
       ++r.rebuild_steps;
       rebuild_sum += step_ms.back();
     } else {
-      other_sum += step_ms.back();
+      no_rebuild_sum += step_ms.back();
     }
   }
   if (r.rebuild_steps > 0) r.rebuild_step_ms_mean = rebuild_sum / static_cast<double>(r.rebuild_steps);
-  if (timed > r.rebuild_steps) r.other_step_ms_mean = other_sum / static_cast<double>(timed - r.rebuild_steps);
+  if (timed > r.rebuild_steps)
+    r.no_rebuild_step_ms_mean = no_rebuild_sum / static_cast<double>(timed - r.rebuild_steps);
   const PhaseTimes& after = system->phase_times();
   const double to_ms_per_step = timed > 0 ? 1e3 / static_cast<double>(timed) : 0;
   r.phase_ms = {.hash = (after.hash - before.hash) * to_ms_per_step,

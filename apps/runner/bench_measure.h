@@ -40,7 +40,7 @@ struct CaseRun {
   // lists), and the mean step with and without a rebuild, milliseconds (0 where there is none):
   // why the mean lies above the median where a few steps rebuild.
   long rebuild_steps = 0;
-  double rebuild_step_ms_mean = 0, other_step_ms_mean = 0;
+  double rebuild_step_ms_mean = 0, no_rebuild_step_ms_mean = 0;
   double build_s = 0;  // loading and building the system
   // Growth of the resident set's peak from just before the system was built to the end of
   // the timed steps (everything the system and its steps allocate, as the kernel counts it).
@@ -54,8 +54,8 @@ struct CaseRun {
   std::map<std::string, double> held_bytes;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CaseRun, threads, particles, particles_by_material, warmup_steps, timed_steps,
-                                   step_ms, phase_ms, rebuild_steps, rebuild_step_ms_mean, other_step_ms_mean, build_s,
-                                   peak_bytes, resident_bytes, load_average, held_bytes)
+                                   step_ms, phase_ms, rebuild_steps, rebuild_step_ms_mean, no_rebuild_step_ms_mean,
+                                   build_s, peak_bytes, resident_bytes, load_average, held_bytes)
 
 // Builds case `c` from the source tree `root` and runs `warmup` then `timed` steps on
 // `threads` OpenMP threads, in a forked child. The calling process must not have used OpenMP

@@ -166,9 +166,10 @@ std::string format_table(const std::vector<CaseResult>& results) {
       if (&run != &base && s.median > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", base.step_ms.median / s.median);
       rows.push_back({r.bench_case->name, count_text(static_cast<double>(run.particles)), std::to_string(run.threads),
                       ms_text(s.median), ms_text(s.p25) + "-" + ms_text(s.p75), ms_text(s.min) + "-" + ms_text(s.max),
-                      rebuilds_text(run), count_text(ns_per_particle_step(run)), ms_text(p.hash, true), ms_text(p.density, true),
-                      ms_text(p.state, true), ms_text(p.topology, true), ms_text(p.forces, true),
-                      ms_text(p.integrate, true), ms_text(p.emit, true), count_text(bytes_per_particle(run)), speedup});
+                      rebuilds_text(run), count_text(ns_per_particle_step(run)), ms_text(p.hash, true),
+                      ms_text(p.density, true), ms_text(p.state, true), ms_text(p.topology, true),
+                      ms_text(p.forces, true), ms_text(p.integrate, true), ms_text(p.emit, true),
+                      count_text(bytes_per_particle(run)), speedup});
     }
   }
   return markdown_table(header, rows);
@@ -227,7 +228,7 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
                       {"phase_ms_per_step", run.phase_ms},
                       {"rebuild_steps", run.rebuild_steps},
                       {"rebuild_step_ms_mean", run.rebuild_step_ms_mean},
-                      {"other_step_ms_mean", run.other_step_ms_mean},
+                      {"no_rebuild_step_ms_mean", run.no_rebuild_step_ms_mean},
                       // The mean step less its phases: the step's own bookkeeping and timer reads.
                       {"other_ms_per_step", s.mean - run.phase_ms.sum()},
                       {"peak_bytes", run.peak_bytes},

@@ -31,7 +31,8 @@ void expect_rebuild_split(const json& run, long timed) {
   const long rebuilds = run["rebuild_steps"].get<long>();
   EXPECT_GE(rebuilds, 0);
   EXPECT_LE(rebuilds, timed);
-  const double with = run["rebuild_step_ms_mean"].get<double>(), without = run["other_step_ms_mean"].get<double>();
+  const double with = run["rebuild_step_ms_mean"].get<double>();
+  const double without = run["no_rebuild_step_ms_mean"].get<double>();
   if (rebuilds == 0) {
     EXPECT_EQ(with, 0);
   }
