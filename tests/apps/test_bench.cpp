@@ -5,6 +5,8 @@
 // builds. Bad options exit 2.
 #include <gtest/gtest.h>
 
+#include <memory>
+
 #include <nlohmann/json.hpp>
 
 #include "cli_helpers.h"
@@ -16,14 +18,17 @@ namespace {
 
 using nlohmann::json;
 
-// What a case's JSON says it ran, rebuilt here, gives the particle count it reports.
-long particles_built(const json& c) {
+// The system of what a case's JSON says it ran, rebuilt here.
+std::unique_ptr<System> rebuilt_system(const json& c) {
   const bench::BenchCase rebuilt{.name = c["name"].get<std::string>(),
                                  .scene = c["scene"].get<std::string>(),
                                  .remove = c["remove"].get<std::vector<std::string>>(),
                                  .overrides = c["overrides"].get<std::vector<std::string>>()};
-  return static_cast<long>(build_system(bench::load_case_scene(rebuilt, SPH_SOURCE_DIR))->particles().size());
+  return build_system(bench::load_case_scene(rebuilt, SPH_SOURCE_DIR));
 }
+
+// It gives the particle count the case reports.
+long particles_built(const json& c) { return static_cast<long>(rebuilt_system(c)->particles().size()); }
 
 // The steps with and without a rebuild of the neighbour candidates split the timed steps,
 // and their means weigh up to the mean step.
@@ -162,6 +167,13 @@ TEST(Bench, CountsTheStepsThatRebuildTheNeighbourLists) {
   EXPECT_GE(rebuilds, 1);
   EXPECT_LT(rebuilds, 120);
   expect_rebuild_split(run, 120);
+  // The same steps stepped here rebuild the lists as often (the verdicts do not depend on the
+  // thread count): a count of the wrong steps, say those without a rebuild, fails.
+  const std::unique_ptr<System> system = rebuilt_system(j["cases"][0]);
+  for (long s = 0; s < j["cases"][0]["warmup_steps"].get<long>(); ++s) system->step();
+  const long before = system->skin_lists().rebuilds();
+  for (int s = 0; s < 120; ++s) system->step();
+  EXPECT_EQ(rebuilds, system->skin_lists().rebuilds() - before);
   const std::string cell = std::to_string(rebuilds) + " x ";
   EXPECT_NE(r.out.find(cell), std::string::npos) << r.out;
 }
