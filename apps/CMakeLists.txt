@@ -77,9 +77,11 @@ find_package(GLUT REQUIRED)
 add_executable(sph-view view/main.cpp view/viewer.cpp view/script.cpp)
 target_link_libraries(sph-view PRIVATE sph_runner sph_render OpenGL::GL GLUT::GLUT CLI11::CLI11 sph_build_flags)
 
-# sph_plot: scatter plots (log or linear axes, markers, joined series, a legend) rasterized
-# in software with a built-in bitmap font and written as PNG; no OpenGL, no font files.
-add_library(sph_plot plot/bitmap_font.cpp plot/canvas.cpp plot/pareto_front.cpp plot/axis.cpp plot/layout.cpp plot/scatter_plot.cpp)
+# sph_plot: scatter plots (log or linear axes, markers, joined series, a legend) and stacked
+# bar charts, rasterized in software with a built-in bitmap font and written as PNG; no
+# OpenGL, no font files.
+add_library(sph_plot plot/bitmap_font.cpp plot/canvas.cpp plot/pareto_front.cpp plot/axis.cpp plot/layout.cpp plot/scatter_plot.cpp
+  plot/bar_chart.cpp)
 target_include_directories(sph_plot PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>)
 target_link_libraries(sph_plot PUBLIC sph_render PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 
