@@ -33,7 +33,7 @@ if(SPH_FUZZ)
 endif()
 
 add_executable(sph sph/main.cpp)
-target_link_libraries(sph PRIVATE sph_runner sph_study sph_render_offscreen CLI11::CLI11 sph_build_flags)
+target_link_libraries(sph PRIVATE sph_runner sph_study sph_charts sph_render_offscreen CLI11::CLI11 sph_build_flags)
 
 # sph_mesh: triangle surfaces (volume, components, closedness, OBJ and PLY); no OpenVDB.
 add_library(sph_mesh surface/mesh.cpp)
@@ -84,6 +84,10 @@ add_library(sph_plot plot/bitmap_font.cpp plot/canvas.cpp plot/pareto_front.cpp 
   plot/bar_chart.cpp)
 target_include_directories(sph_plot PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>)
 target_link_libraries(sph_plot PUBLIC sph_render PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+
+# sph_charts: pictures of `sph bench`'s results (`sph bench --plot`), drawn from its JSON.
+add_library(sph_charts charts/bench_charts.cpp)
+target_link_libraries(sph_charts PUBLIC sph_plot nlohmann_json::nlohmann_json PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 
 # sph_study: the speed/accuracy trade study (`sph study`: tables, JSON, a Pareto plot) and
 # the beam theory it shares with the cantilever tests.

@@ -55,6 +55,9 @@ endif()
 if(TARGET sph_plot)
   sph_add_test_folder(plot sph_plot)
 endif()
+if(TARGET sph_charts)
+  sph_add_test_folder(charts sph_charts)
+endif()
 # The viewer in a real window under Xvfb (xvfb-run, from scripts/debian-packages.txt).
 if(TARGET sph-view)
   sph_add_test_executable(sph_tests_view view ${CMAKE_CURRENT_SOURCE_DIR}/view/*.cpp sph_render Eigen3::Eigen

@@ -82,7 +82,7 @@ void list_cases() {
 }
 
 // `line_open`: a progress line on standard error awaits its end (an error message starts a new line).
-int run_bench(const BenchOptions& o, bool& line_open) {
+int run_bench(const BenchOptions& o, bool& line_open, nlohmann::json* document) {
   if (o.list) {
     list_cases();
     return kExitOk;
@@ -119,23 +119,25 @@ int run_bench(const BenchOptions& o, bool& line_open) {
 
   std::printf("%s\n\n%s", bench::machine_line(machine).c_str(), bench::format_table(results).c_str());
   if (o.memory) std::printf("\n%s", bench::format_memory_table(results).c_str());
-  if (!o.json_path.empty()) {
+  if (!o.json_path.empty() || document) {
     const nlohmann::json options = {{"command", o.command_line},
                                     {"cases", o.cases},
                                     {"threads", threads},
                                     {"steps", o.steps ? nlohmann::json(*o.steps) : nlohmann::json()},
                                     {"quick", o.quick}};
-    io::write_file_atomically(o.json_path, bench::bench_json(results, machine, options).dump(2) + "\n");
+    nlohmann::json j = bench::bench_json(results, machine, options);
+    if (!o.json_path.empty()) io::write_file_atomically(o.json_path, j.dump(2) + "\n");
+    if (document) *document = std::move(j);
   }
   return kExitOk;
 }
 
 }  // namespace
 
-int bench_command(const BenchOptions& options) {
+int bench_command(const BenchOptions& options, nlohmann::json* document) {
   bool line_open = false;
   try {
-    return run_bench(options, line_open);
+    return run_bench(options, line_open, document);
   } catch (const std::exception& e) {
     if (line_open) std::fprintf(stderr, "\n");
     std::cerr << "sph bench: " << e.what() << "\n";

@@ -2,10 +2,13 @@
 // cases of runner/bench_cases.h, each at each thread count in a child process of its own;
 // ms per step (median and spread), ns per particle-step, the phases, peak memory per
 // particle and the speed-up over 1 thread, as a table and as JSON (docs/performance.md).
+// (`--plot DIR` and `--from FILE`, its charts, are the front end's: charts/bench_charts.h.)
 #pragma once
 
 #include <optional>
 #include <string>
+
+#include <nlohmann/json_fwd.hpp>
 
 namespace sph {
 
@@ -22,7 +25,9 @@ struct BenchOptions {
 };
 
 // Returns the exit code of the command-line contract: 0, 1 (a case failed), 2 (bad input:
-// an option, a regex matching no case, a scene that does not load).
-int bench_command(const BenchOptions& options);
+// an option, a regex matching no case, a scene that does not load). Where `document` is
+// given, a run that measured its cases leaves there what --json writes (with or without
+// --json), for the front end's charts.
+int bench_command(const BenchOptions& options, nlohmann::json* document = nullptr);
 
 }  // namespace sph

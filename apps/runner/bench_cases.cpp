@@ -74,11 +74,12 @@ std::vector<BenchCase> make_cases() {
                    .warmup_steps = 20,
                    .timed_steps = 100});
   // Cost per particle-step from 10k to 1M: the same dam break, only wider and longer.
-  cases.push_back(dam_break("dam_break_scaling/10k", 20, 20, true));
-  cases.push_back(dam_break("dam_break_scaling/30k", 30, 40));
-  cases.push_back(dam_break("dam_break_scaling/100k", 50, 80));
-  cases.push_back(dam_break("dam_break_scaling/300k", 100, 120));
-  cases.push_back(dam_break("dam_break_scaling/1m", 200, 200));
+  for (BenchCase c : {dam_break("dam_break_scaling/10k", 20, 20, true), dam_break("dam_break_scaling/30k", 30, 40),
+                      dam_break("dam_break_scaling/100k", 50, 80), dam_break("dam_break_scaling/300k", 100, 120),
+                      dam_break("dam_break_scaling/1m", 200, 200)}) {
+    c.scaling_sweep = true;
+    cases.push_back(c);
+  }
   return cases;
 }
 

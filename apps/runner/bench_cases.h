@@ -18,6 +18,7 @@ struct BenchCase {
   long warmup_steps = 0;               // untimed steps first (past the start and the first reorder)
   long timed_steps = 0;                // default number of timed steps
   bool in_quick = false;               // part of the --quick subset
+  bool scaling_sweep = false;          // a point of the 10k to 1M sweep (not a fixed case)
 };
 
 // Every case, in the order they run and are reported.

@@ -252,6 +252,7 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
                      {"warmup_steps", first.warmup_steps},
                      {"timed_steps", first.timed_steps},
                      {"speedup_base_threads", base.threads},
+                     {"scaling_sweep", c.scaling_sweep},
                      {"runs", runs}});
   }
   nlohmann::json end_machine = machine;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "charts/bench_charts.h"
 #include "render/render_run.h"
 #include "runner/bench.h"
 #include "runner/run.h"
@@ -136,6 +137,12 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--list", bench.list, "list the cases and run nothing");
   bench_cmd->add_flag("--memory", bench.memory, "also print where the bytes per particle go, array by array");
   bench_cmd->add_option("--root", bench.root, "source tree with the cases' scenes (default: the one sph was built from)");
+  std::string bench_plot, bench_from;
+  bench_cmd->add_option("--plot", bench_plot, "also draw the results into this folder: phases.png, scaling.png");
+  auto* bench_from_opt =
+      bench_cmd->add_option("--from", bench_from, "draw an earlier run's --json file (with --plot) instead of running");
+  for (const char* measuring : {"--json", "--cases", "--threads", "--steps", "--quick", "--list", "--memory", "--root"})
+    bench_from_opt->excludes(measuring);
 
   sph::study::StudyOptions study;
   auto* study_cmd = app.add_subcommand("study", "the speed/accuracy trade study (docs/speed-accuracy.md)");
@@ -202,7 +209,17 @@ int main(int argc, char** argv) {
   if (*bench_cmd) {
     if (bench_steps_opt->count()) bench.steps = bench_steps;
     for (int a = 0; a < argc; ++a) bench.command_line += (a ? " " : "") + std::string(argv[a]);
-    return sph::bench_command(bench);
+    if (bench_from_opt->count() && bench_plot.empty()) {
+      std::fprintf(stderr, "sph bench: --from needs --plot DIR (the folder to draw into)\n");
+      return sph::kExitBadInput;
+    }
+    if (bench_plot.empty() || bench.list) return sph::bench_command(bench);
+    if (const int code = sph::charts::prepare_chart_folder(bench_plot); code != 0) return code;
+    if (bench_from_opt->count()) return sph::charts::draw_charts_from_file(bench_from, bench_plot);
+    nlohmann::json document;
+    const int code = sph::bench_command(bench, &document);
+    if (code != sph::kExitOk) return code;
+    return sph::charts::draw_charts(document, bench_plot);
   }
   if (*validate_cmd) return sph::validate_command(scene, sets, max_particles);
   if (*diff_cmd) return sph::diff_command(run_a, run_b, tol);

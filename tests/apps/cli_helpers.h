@@ -25,6 +25,11 @@ inline std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
+inline void write_text(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
 // Runs `sph ARGS` through the shell (arguments are passed as written).
 inline CommandResult run_sph(const std::string& args) {
   static int counter = 0;

@@ -178,6 +178,31 @@ TEST(Bench, CountsTheStepsThatRebuildTheNeighbourLists) {
   EXPECT_NE(r.out.find(cell), std::string::npos) << r.out;
 }
 
+// --plot draws the run into a folder; --from draws an earlier run's JSON the same, pixel
+// for pixel (the charts come from the document alone).
+TEST(Bench, PlotDrawsTheRunAndTheSameFromItsJson) {
+  TempDir dir("bench_plot");
+  const std::string file = (dir.path / "b.json").string(), drawn = (dir.path / "drawn").string();
+  const auto r = run_sph("bench --quick --cases 'scaling/10k$|^elastic_block' --threads 1 --steps 3 --json " + file +
+                         " --plot " + drawn);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (const char* name : {"phases.png", "scaling.png"}) {
+    const auto path = std::filesystem::path(drawn) / name;
+    EXPECT_NE(r.out.find("chart: " + path.string()), std::string::npos) << r.out;
+    EXPECT_GT(std::filesystem::file_size(path), 1000u) << name;
+  }
+  const json j = json::parse(read_text(file));
+  ASSERT_EQ(j["cases"].size(), 2u);
+  for (const auto& c : j["cases"])
+    EXPECT_EQ(c["scaling_sweep"].get<bool>(), c["name"] == "dam_break_scaling/10k") << c["name"];
+  const std::string again = (dir.path / "again").string();
+  const auto from = run_sph("bench --from " + file + " --plot " + again);
+  ASSERT_EQ(from.exit_code, 0) << from.out;
+  EXPECT_EQ(from.out.find("sph bench ["), std::string::npos) << "a case ran\n" << from.out;
+  for (const char* name : {"phases.png", "scaling.png"})
+    EXPECT_EQ(read_text(std::filesystem::path(again) / name), read_text(std::filesystem::path(drawn) / name)) << name;
+}
+
 TEST(Bench, BadOptionsExitTwoBeforeRunningAnything) {
   TempDir dir("bench_bad");
   const std::string file = (dir.path / "b.json").string();
@@ -202,6 +227,26 @@ TEST(Bench, BadOptionsExitTwoBeforeRunningAnything) {
     EXPECT_EQ(r.out.find("sph bench ["), std::string::npos) << c.args << ": a case ran\n" << r.out;
   }
   EXPECT_FALSE(std::filesystem::exists(file));
+  // --plot and --from: the folder must be possible, the file a bench document.
+  write_text(dir.path / "not_json.json", "{\"cases\"");
+  write_text(dir.path / "no_cases.json", "{\"cases\": 3}");
+  const struct {
+    std::string args, message;
+  } plots[] = {
+      {"--quick --plot " + (dir.path / "not_json.json" / "charts").string(), "cannot make the folder"},
+      {"--from " + file, "--from needs --plot"},
+      {"--from " + (dir.path / "missing.json").string() + " --plot " + dir.str(), "cannot read"},
+      {"--from " + (dir.path / "not_json.json").string() + " --plot " + dir.str(), "is not JSON"},
+      {"--from " + (dir.path / "no_cases.json").string() + " --plot " + dir.str(), "\"cases\" is not a list"},
+      {"--from " + (dir.path / "no_cases.json").string() + " --plot " + dir.str() + " --quick", "excludes"},
+  };
+  for (const auto& c : plots) {
+    const auto r = run_sph("bench " + c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << c.args << "\n" << r.out;
+    EXPECT_EQ(r.out.find("sph bench ["), std::string::npos) << c.args << ": a case ran\n" << r.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.path / "phases.png"));
   const auto list = run_sph("bench --list");
   EXPECT_EQ(list.exit_code, 0) << list.out;
   for (const auto& c : bench::bench_cases()) EXPECT_NE(list.out.find(c.name), std::string::npos) << c.name;
