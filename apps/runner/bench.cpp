@@ -118,6 +118,8 @@ int run_bench(const BenchOptions& o, bool& line_open, nlohmann::json* document) 
   }
 
   std::printf("%s\n\n%s", bench::machine_line(machine).c_str(), bench::format_table(results).c_str());
+  if (const std::string summary = bench::format_summary(bench::summarise(results)); !summary.empty())
+    std::printf("\n%s", summary.c_str());
   if (o.memory) std::printf("\n%s", bench::format_memory_table(results).c_str());
   if (!o.json_path.empty() || document) {
     const nlohmann::json options = {{"command", o.command_line},

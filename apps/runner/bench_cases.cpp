@@ -54,13 +54,13 @@ std::vector<BenchCase> make_cases() {
   // The Figure 1 analogue, 40 x 30 x 20. Its tear starts near step 110 and the halves are
   // apart by step 250, so steps 100 to 250 are timed. "off" drops the tearing block, the
   // threshold maps and the notch, so the tearing pass is not built (as bench/tearing_bench.cpp).
-  cases.push_back({.name = "stylised_tear/24k/on",
+  cases.push_back({.name = kTearingOnCase,
                    .scene = "scenes/tearing/stylised_tear.json",
                    .particles = 24000,
                    .warmup_steps = 100,
                    .timed_steps = 150,
                    .in_quick = true});
-  cases.push_back({.name = "stylised_tear/24k/off",
+  cases.push_back({.name = kTearingOffCase,
                    .scene = "scenes/tearing/stylised_tear.json",
                    .remove = {"materials.jelly.tearing", "regions", "cut_paths"},
                    .particles = 24000,

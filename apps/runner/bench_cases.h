@@ -21,6 +21,10 @@ struct BenchCase {
   bool scaling_sweep = false;          // a point of the 10k to 1M sweep (not a fixed case)
 };
 
+// The Figure 1 analogue with tearing and without: the pair whose ratio is tearing's cost.
+inline constexpr const char* kTearingOnCase = "stylised_tear/24k/on";
+inline constexpr const char* kTearingOffCase = "stylised_tear/24k/off";
+
 // Every case, in the order they run and are reported.
 const std::vector<BenchCase>& bench_cases();
 

@@ -210,6 +210,69 @@ std::string format_memory_table(const std::vector<CaseResult>& results) {
   return markdown_table(header, rows);
 }
 
+Summary summarise(const std::vector<CaseResult>& results) {
+  Summary out;
+  const CaseResult *on = nullptr, *off = nullptr;
+  for (const CaseResult& r : results) {
+    if (r.bench_case->name == kTearingOnCase) on = &r;
+    if (r.bench_case->name == kTearingOffCase) off = &r;
+  }
+  if (on && off)
+    for (const CaseRun& a : on->runs)
+      for (const CaseRun& b : off->runs)
+        if (a.threads == b.threads && b.step_ms.median > 0)
+          out.tearing.push_back({a.threads, a.step_ms.median, b.step_ms.median, a.step_ms.median / b.step_ms.median - 1});
+  // Per thread count, in the order first met.
+  std::vector<int> threads;
+  for (const CaseResult& r : results)
+    for (const CaseRun& run : r.runs)
+      if (std::find(threads.begin(), threads.end(), run.threads) == threads.end()) threads.push_back(run.threads);
+  for (int t : threads) {
+    std::vector<double> ns;
+    Summary::Speedup speedup{t, 0, 0, "", ""};
+    for (const CaseResult& r : results) {
+      const CaseRun& base = speedup_base(r);
+      for (const CaseRun& run : r.runs) {
+        if (run.threads != t) continue;
+        if (r.bench_case->scaling_sweep) ns.push_back(ns_per_particle_step(run));
+        if (&run == &base || !(run.step_ms.median > 0)) continue;
+        const double x = base.step_ms.median / run.step_ms.median;
+        if (speedup.min_case.empty() || x < speedup.min) speedup.min = x, speedup.min_case = r.bench_case->name;
+        if (speedup.max_case.empty() || x > speedup.max) speedup.max = x, speedup.max_case = r.bench_case->name;
+      }
+    }
+    if (ns.size() >= 2) {
+      const auto [lo, hi] = std::minmax_element(ns.begin(), ns.end());
+      if (*lo > 0) out.sweep.push_back({t, *lo, *hi, *hi / *lo});
+    }
+    if (!speedup.min_case.empty()) out.speedup.push_back(speedup);
+  }
+  return out;
+}
+
+std::string format_summary(const Summary& summary) {
+  std::string out;
+  char line[256];
+  auto threads_text = [](int t) { return std::to_string(t) + (t == 1 ? " thread" : " threads"); };
+  for (const Summary::Tearing& t : summary.tearing) {
+    std::snprintf(line, sizeof line, "Tearing adds %.0f%% to the step at %s (%s %s ms against %s ms without; medians).\n",
+                  100 * t.added, threads_text(t.threads).c_str(), kTearingOnCase, ms_text(t.on_ms).c_str(),
+                  ms_text(t.off_ms).c_str());
+    out += line;
+  }
+  for (const Summary::Sweep& s : summary.sweep) {
+    std::snprintf(line, sizeof line, "The sweep at %s: %.0f to %.0f ns per particle-step (%.2fx).\n",
+                  threads_text(s.threads).c_str(), s.min_ns, s.max_ns, s.ratio);
+    out += line;
+  }
+  for (const Summary::Speedup& s : summary.speedup) {
+    std::snprintf(line, sizeof line, "Speed-up at %s: %.2fx (%s) to %.2fx (%s).\n", threads_text(s.threads).c_str(),
+                  s.min, s.min_case.c_str(), s.max, s.max_case.c_str());
+    out += line;
+  }
+  return out;
+}
+
 nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann::json& machine,
                           const nlohmann::json& options) {
   nlohmann::json cases = nlohmann::json::array();
@@ -257,7 +320,21 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
   }
   nlohmann::json end_machine = machine;
   end_machine["load_average_end"] = load_average();
-  return {{"machine", end_machine}, {"version", build_info()}, {"date", utc_now()}, {"options", options}, {"cases", cases}};
+  const Summary summary = summarise(results);
+  nlohmann::json tearing = nlohmann::json::array(), sweep = nlohmann::json::array(), speedup = nlohmann::json::array();
+  for (const auto& t : summary.tearing)
+    tearing.push_back({{"threads", t.threads}, {"on_ms", t.on_ms}, {"off_ms", t.off_ms}, {"added", t.added}});
+  for (const auto& w : summary.sweep)
+    sweep.push_back({{"threads", w.threads}, {"min_ns", w.min_ns}, {"max_ns", w.max_ns}, {"ratio", w.ratio}});
+  for (const auto& x : summary.speedup)
+    speedup.push_back({{"threads", x.threads}, {"min", x.min}, {"min_case", x.min_case}, {"max", x.max},
+                       {"max_case", x.max_case}});
+  return {{"machine", end_machine},
+          {"version", build_info()},
+          {"date", utc_now()},
+          {"options", options},
+          {"cases", cases},
+          {"summary", {{"tearing", tearing}, {"sweep", sweep}, {"speedup", speedup}}}};
 }
 
 }  // namespace sph::bench

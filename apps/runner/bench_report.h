@@ -35,7 +35,33 @@ std::string format_table(const std::vector<CaseResult>& results);
 // every case are left out.
 std::string format_memory_table(const std::vector<CaseResult>& results);
 
-// The --json document: machine, build (as summary.json), date, options and every case.
+// What the table adds up to, where its cases ran: what tearing adds to the step
+// (kTearingOnCase against kTearingOffCase, medians), how far the sweep's cost per
+// particle-step spreads, and the smallest and largest speed-up, per thread count.
+struct Summary {
+  struct Tearing {
+    int threads;
+    double on_ms, off_ms, added;  // added = on / off - 1
+  };
+  struct Sweep {
+    int threads;
+    double min_ns, max_ns, ratio;  // ns per particle-step over the sweep's points (two at least)
+  };
+  struct Speedup {
+    int threads;
+    double min, max;
+    std::string min_case, max_case;
+  };
+  std::vector<Tearing> tearing;
+  std::vector<Sweep> sweep;
+  std::vector<Speedup> speedup;  // the thread counts other than each case's base
+};
+Summary summarise(const std::vector<CaseResult>& results);
+// The summary in sentences, one per line (nothing where no line applies).
+std::string format_summary(const Summary& summary);
+
+// The --json document: machine, build (as summary.json), date, options, every case and the
+// summary.
 nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann::json& machine,
                           const nlohmann::json& options);
 

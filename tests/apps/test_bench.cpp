@@ -5,6 +5,8 @@
 // builds. Bad options exit 2.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <map>
 #include <memory>
 
 #include <nlohmann/json.hpp>
@@ -176,6 +178,64 @@ TEST(Bench, CountsTheStepsThatRebuildTheNeighbourLists) {
   EXPECT_EQ(rebuilds, system->skin_lists().rebuilds() - before);
   const std::string cell = std::to_string(rebuilds) + " x ";
   EXPECT_NE(r.out.find(cell), std::string::npos) << r.out;
+}
+
+// The summary under the table, and in the JSON, is what the cases' own figures give: tearing's
+// share from the two tear cases' medians, the sweep's spread from its points' ns per
+// particle-step, the extreme speed-ups from the cases' own.
+TEST(Bench, TheSummaryIsWhatTheCasesFiguresGive) {
+  TempDir dir("bench_summary");
+  const std::string file = (dir.path / "b.json").string();
+  const auto r = run_sph("bench --quick --cases 'stylised|scaling/(10k|30k)$' --threads 1,2 --steps 3 --json " + file);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(read_text(file));
+  std::map<std::string, std::map<int, json>> runs;  // case -> threads -> run
+  for (const auto& c : j["cases"])
+    for (const auto& run : c["runs"]) runs[c["name"]][run["threads"].get<int>()] = run;
+  const json& summary = j["summary"];
+  ASSERT_EQ(summary["tearing"].size(), 2u);
+  for (const auto& t : summary["tearing"]) {
+    const int threads = t["threads"].get<int>();
+    const double on = runs[bench::kTearingOnCase][threads]["ms_per_step"].get<double>();
+    const double off = runs[bench::kTearingOffCase][threads]["ms_per_step"].get<double>();
+    EXPECT_DOUBLE_EQ(t["on_ms"].get<double>(), on);
+    EXPECT_DOUBLE_EQ(t["off_ms"].get<double>(), off);
+    EXPECT_NEAR(t["added"].get<double>(), on / off - 1, 1e-12);
+  }
+  ASSERT_EQ(summary["sweep"].size(), 2u);
+  for (const auto& w : summary["sweep"]) {
+    const int threads = w["threads"].get<int>();
+    const double a = runs["dam_break_scaling/10k"][threads]["ns_per_particle_step"].get<double>();
+    const double b = runs["dam_break_scaling/30k"][threads]["ns_per_particle_step"].get<double>();
+    EXPECT_DOUBLE_EQ(w["min_ns"].get<double>(), std::min(a, b));
+    EXPECT_DOUBLE_EQ(w["max_ns"].get<double>(), std::max(a, b));
+    EXPECT_NEAR(w["ratio"].get<double>(), std::max(a, b) / std::min(a, b), 1e-12);
+  }
+  ASSERT_EQ(summary["speedup"].size(), 1u);  // 2 threads only: 1 is every case's base
+  const json& x = summary["speedup"][0];
+  EXPECT_EQ(x["threads"], 2);
+  double lo = 1e300, hi = 0;
+  for (auto& [name, by_threads] : runs) {
+    lo = std::min(lo, by_threads[2]["speedup"].get<double>());
+    hi = std::max(hi, by_threads[2]["speedup"].get<double>());
+  }
+  EXPECT_NEAR(x["min"].get<double>(), lo, 1e-12 * lo);
+  EXPECT_NEAR(x["max"].get<double>(), hi, 1e-12 * hi);
+  EXPECT_DOUBLE_EQ(runs[x["min_case"].get<std::string>()][2]["speedup"].get<double>(), x["min"].get<double>());
+  EXPECT_DOUBLE_EQ(runs[x["max_case"].get<std::string>()][2]["speedup"].get<double>(), x["max"].get<double>());
+  // The same figures in words under the table.
+  char line[160];
+  std::snprintf(line, sizeof line, "Tearing adds %.0f%% to the step at 2 threads",
+                100 * summary["tearing"][1]["added"].get<double>());
+  EXPECT_NE(r.out.find(line), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("The sweep at 1 thread: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Speed-up at 2 threads: "), std::string::npos) << r.out;
+  // A run of one case and thread count has nothing to sum up.
+  const auto one = run_sph("bench --quick --cases 'scaling/10k$' --threads 2 --steps 3");
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  EXPECT_EQ(one.out.find("Tearing adds"), std::string::npos) << one.out;
+  EXPECT_EQ(one.out.find("The sweep"), std::string::npos) << one.out;
+  EXPECT_EQ(one.out.find("Speed-up at"), std::string::npos) << one.out;
 }
 
 // --plot draws the run into a folder; --from draws an earlier run's JSON the same, pixel
