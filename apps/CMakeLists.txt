@@ -80,14 +80,15 @@ target_link_libraries(sph-view PRIVATE sph_runner sph_render OpenGL::GL GLUT::GL
 # sph_plot: scatter plots (log or linear axes, markers, joined series, a legend) and stacked
 # bar charts, rasterized in software with a built-in bitmap font and written as PNG; no
 # OpenGL, no font files.
-add_library(sph_plot plot/bitmap_font.cpp plot/canvas.cpp plot/pareto_front.cpp plot/axis.cpp plot/layout.cpp plot/scatter_plot.cpp
-  plot/bar_chart.cpp)
+add_library(sph_plot plot/bitmap_font.cpp plot/canvas.cpp plot/pareto_front.cpp plot/axis.cpp plot/layout.cpp
+  plot/scatter_plot.cpp plot/bar_chart.cpp)
 target_include_directories(sph_plot PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/apps>)
 target_link_libraries(sph_plot PUBLIC sph_render PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 
 # sph_charts: pictures of `sph bench`'s results (`sph bench --plot`), drawn from its JSON.
 add_library(sph_charts charts/bench_charts.cpp)
-target_link_libraries(sph_charts PUBLIC sph_plot nlohmann_json::nlohmann_json PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
+target_link_libraries(sph_charts PUBLIC sph_plot nlohmann_json::nlohmann_json
+  PRIVATE $<BUILD_INTERFACE:sph_build_flags>)
 
 # sph_study: the speed/accuracy trade study (`sph study`: tables, JSON, a Pareto plot) and
 # the beam theory it shares with the cantilever tests.

@@ -24,7 +24,8 @@ constexpr Phase kPhases[] = {{"hash", {140, 105, 75}},      {"density", {60, 140
 constexpr plot::Colour kOther{215, 215, 215};
 
 const nlohmann::json& field(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) throw std::invalid_argument("bench document: " + where + " has no \"" + key + "\"");
+  if (!j.is_object() || !j.contains(key))
+    throw std::invalid_argument("bench document: " + where + " has no \"" + key + "\"");
   return j.at(key);
 }
 
@@ -90,6 +91,10 @@ plot::StackedBarChart phase_chart(const nlohmann::json& bench) {
     const std::string name = case_name(c);
     bool first = true;
     const double particles = particles_of(c, name);
+    // The run the speed-ups are relative to (files without the field: none is noted).
+    const long base = c.contains("speedup_base_threads") && c["speedup_base_threads"].is_number()
+                          ? c["speedup_base_threads"].get<long>()
+                          : -1;
     for (const nlohmann::json& run : runs_of(c, name)) {
       const long threads = static_cast<long>(number(run, "threads", name));
       const std::string where = name + " at " + threads_text(threads);
@@ -102,9 +107,8 @@ plot::StackedBarChart phase_chart(const nlohmann::json& bench) {
       const double median = number(run, "ms_per_step", where);
       bar.marker = median * to_ns;
       char note[64];
-      const double speedup = run.contains("speedup") && run["speedup"].is_number() ? run["speedup"].get<double>() : 1;
-      if (std::abs(speedup - 1) > 1e-12)
-        std::snprintf(note, sizeof note, "%.3g ms (%.2fx)", median, speedup);
+      if (threads != base && base > 0 && run.contains("speedup") && run["speedup"].is_number())
+        std::snprintf(note, sizeof note, "%.3g ms (%.2fx)", median, run["speedup"].get<double>());
       else
         std::snprintf(note, sizeof note, "%.3g ms", median);
       bar.note = note;

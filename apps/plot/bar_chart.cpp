@@ -172,7 +172,8 @@ void write_png(const std::string& path, const StackedBarChart& chart, int width)
 PixelSpan segment_pixels(const StackedBarChart& chart, int width, std::size_t bar, std::size_t segment) {
   const BarLayout l = make_bar_layout(chart, width);
   if (bar >= chart.bars.size() || segment >= chart.segments.size())
-    throw std::invalid_argument("segment_pixels: no bar " + std::to_string(bar) + " segment " + std::to_string(segment));
+    throw std::invalid_argument("segment_pixels: no bar " + std::to_string(bar) + ", segment " +
+                                std::to_string(segment));
   return span_of(chart, l, bar, segment);
 }
 

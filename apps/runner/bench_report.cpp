@@ -220,8 +220,10 @@ Summary summarise(const std::vector<CaseResult>& results) {
   if (on && off)
     for (const CaseRun& a : on->runs)
       for (const CaseRun& b : off->runs)
-        if (a.threads == b.threads && b.step_ms.median > 0)
-          out.tearing.push_back({a.threads, a.step_ms.median, b.step_ms.median, a.step_ms.median / b.step_ms.median - 1});
+        if (a.threads == b.threads && b.step_ms.median > 0) {
+          const double with = a.step_ms.median, without = b.step_ms.median;
+          out.tearing.push_back({a.threads, with, without, with / without - 1});
+        }
   // Per thread count, in the order first met.
   std::vector<int> threads;
   for (const CaseResult& r : results)
@@ -255,9 +257,9 @@ std::string format_summary(const Summary& summary) {
   char line[256];
   auto threads_text = [](int t) { return std::to_string(t) + (t == 1 ? " thread" : " threads"); };
   for (const Summary::Tearing& t : summary.tearing) {
-    std::snprintf(line, sizeof line, "Tearing adds %.0f%% to the step at %s (%s %s ms against %s ms without; medians).\n",
-                  100 * t.added, threads_text(t.threads).c_str(), kTearingOnCase, ms_text(t.on_ms).c_str(),
-                  ms_text(t.off_ms).c_str());
+    std::snprintf(line, sizeof line,
+                  "Tearing adds %.0f%% to the step at %s (%s %s ms against %s ms without; medians).\n", 100 * t.added,
+                  threads_text(t.threads).c_str(), kTearingOnCase, ms_text(t.on_ms).c_str(), ms_text(t.off_ms).c_str());
     out += line;
   }
   for (const Summary::Sweep& s : summary.sweep) {

@@ -31,8 +31,12 @@ json run(int threads, double median_ms, double speedup, double hash, double forc
             {"integrate", 0.1}, {"emit", 0.0}}}};
 }
 
+// (Speed-ups relative to the fewest threads, as sph bench writes them.)
 json bench_case(const std::string& name, long particles, std::vector<json> runs, json sweep = nullptr) {
-  json c = {{"name", name}, {"particles", {{"total", particles}}}, {"runs", runs}};
+  int base = 0;
+  for (const json& r : runs)
+    if (base == 0 || r["threads"].get<int>() < base) base = r["threads"].get<int>();
+  json c = {{"name", name}, {"particles", {{"total", particles}}}, {"speedup_base_threads", base}, {"runs", runs}};
   if (!sweep.is_null()) c["scaling_sweep"] = sweep;
   return c;
 }
@@ -43,8 +47,8 @@ json document() {
           {"cases",
            {bench_case("dam_break/16k", 16000, {run(1, 3.0, 1.0, 0.2, 2.0, 0.01), run(2, 1.6, 1.875, 0.1, 1.0, 0.01)},
                        false),
-            bench_case("dam_break_scaling/10k", 10000, {run(1, 1.9, 1.0, 0, 1, 0, 190), run(2, 1.0, 1.9, 0, 0.5, 0, 100)},
-                       true),
+            bench_case("dam_break_scaling/10k", 10000,
+                       {run(1, 1.9, 1.0, 0, 1, 0, 190), run(2, 1.0, 1.9, 0, 0.5, 0, 100)}, true),
             bench_case("dam_break_scaling/1m", 1000000,
                        {run(1, 190, 1.0, 0, 100, 0, 190), run(2, 105, 1.81, 0, 50, 0, 105)}),  // (no field: by name)
             bench_case("stylised_tear/24k/on", 24000, {run(2, 5.5, 1.0, 0.7, 1.4, 0.02)})}}};
@@ -70,6 +74,7 @@ TEST(BenchCharts, APhaseBarPerFixedRunInNanosecondsPerParticleStep) {
   EXPECT_DOUBLE_EQ(chart.bars[2].marker, 5.5 * 1e6 / 24000);
   EXPECT_EQ(chart.bars[0].note, "3 ms");
   EXPECT_EQ(chart.bars[1].note, "1.6 ms (1.88x)");
+  EXPECT_EQ(chart.bars[2].note, "5.5 ms");  // its only run is its base: no speed-up
   // A gap above each case's first bar only.
   EXPECT_TRUE(chart.bars[0].gap_before);
   EXPECT_FALSE(chart.bars[1].gap_before);
