@@ -38,8 +38,8 @@ struct PixelSpan {
 int bar_chart_height(const StackedBarChart& chart, int width);
 // RGBA pixels (alpha 255), top row first, bar_chart_height rows. Throws
 // std::invalid_argument for a width under kBarChartMinWidth, no bars, a colour missing for
-// a segment, a bar whose values do not match the segments, or a value (or marker) that is
-// negative or not finite.
+// a segment, a bar whose values do not match the segments, a value (or marker) that is
+// negative or not finite, or labels and notes too wide to leave the bars room.
 std::vector<std::uint8_t> render(const StackedBarChart& chart, int width);
 void write_png(const std::string& path, const StackedBarChart& chart, int width = 960);
 // Where segment `segment` of bar `bar` is drawn, and the column a value lands on along the
