@@ -60,6 +60,13 @@ double particles_of(const nlohmann::json& c, const std::string& name) {
   return total;
 }
 
+// 3160.4 -> "3,160".
+std::string thousands(double v) {
+  std::string digits = std::to_string(static_cast<long long>(std::llround(v)));
+  for (int at = static_cast<int>(digits.size()) - 3; at > 0; at -= 3) digits.insert(static_cast<std::size_t>(at), ",");
+  return digits;
+}
+
 std::string threads_text(long threads) { return std::to_string(threads) + (threads == 1 ? " thread" : " threads"); }
 
 std::string title_of(const nlohmann::json& bench, const std::string& what) {
@@ -118,6 +125,76 @@ plot::StackedBarChart phase_chart(const nlohmann::json& bench) {
     }
   }
   if (chart.bars.empty()) throw std::invalid_argument("bench document: no fixed case to draw");
+  return chart;
+}
+
+namespace {
+// The kinds of array memory_chart gathers System::memory_usage()'s names into: the first
+// whose prefix a name starts with ("" takes the rest).
+struct ArrayKind {
+  const char* label;
+  std::vector<const char*> prefixes;
+  plot::Colour colour;
+};
+const std::vector<ArrayKind>& array_kinds() {
+  static const std::vector<ArrayKind> kinds = {
+      {"particles", {"particles."}, {60, 140, 210}},
+      {"Verlet candidates", {"neighbours.verlet."}, {140, 105, 75}},
+      {"this step's neighbours", {"neighbours.within_h."}, {190, 150, 110}},
+      {"hash", {"hash."}, {120, 120, 120}},
+      {"fluid passes", {"fluid_passes."}, {70, 170, 90}},
+      {"elastic, per pair", {"elastic.entry_kernel_data", "elastic.pair_forces", "elastic.pair_kernel_data",
+                             "elastic.pair_lists", "elastic.pairs", "elastic.visibility"}, {235, 150, 40}},
+      {"elastic, per slot", {"elastic."}, {245, 200, 120}},
+      {"tearing", {"tearing."}, {200, 55, 55}},
+      {"other arrays", {""}, {150, 100, 190}}};
+  return kinds;
+}
+}  // namespace
+
+plot::StackedBarChart memory_chart(const nlohmann::json& bench) {
+  plot::StackedBarChart chart;
+  chart.title = title_of(bench, "where each case's bytes per particle go (its run with the most threads)");
+  chart.x_label = "bytes per particle (the arrays held at the end, by kind; the bar's end: the peak resident growth)";
+  for (const ArrayKind& k : array_kinds()) chart.segments.push_back(k.label), chart.colours.push_back(k.colour);
+  chart.segments.push_back("build, allocator, transients");
+  chart.colours.push_back({215, 215, 215});
+  for (const nlohmann::json& c : cases_of(bench)) {
+    if (is_scaling_sweep(c)) continue;
+    const std::string name = case_name(c);
+    const double particles = particles_of(c, name);
+    const nlohmann::json* widest = nullptr;
+    for (const nlohmann::json& run : runs_of(c, name))
+      if (!widest || number(run, "threads", name) > number(*widest, "threads", name)) widest = &run;
+    if (!widest || !widest->contains("held_bytes")) continue;
+    const long threads = static_cast<long>(number(*widest, "threads", name));
+    const std::string where = name + " at " + threads_text(threads);
+    const nlohmann::json& held = field(*widest, "held_bytes", where);
+    if (!held.is_object())
+      throw std::invalid_argument("bench document: " + where + "'s \"held_bytes\" is not an object");
+    plot::StackedBar bar;
+    bar.label = name + ", " + threads_text(threads);
+    bar.values.assign(array_kinds().size() + 1, 0);
+    double arrays = 0;
+    for (const auto& [array, bytes] : held.items()) {
+      if (!bytes.is_number() || !(bytes.get<double>() >= 0))
+        throw std::invalid_argument("bench document: " + where + "'s held bytes of " + array + " are not a size");
+      std::size_t k = 0;
+      while (k + 1 < array_kinds().size()) {
+        bool match = false;
+        for (const char* prefix : array_kinds()[k].prefixes) match = match || array.rfind(prefix, 0) == 0;
+        if (match) break;
+        ++k;
+      }
+      bar.values[k] += bytes.get<double>() / particles;
+      arrays += bytes.get<double>() / particles;
+    }
+    const double peak = number(*widest, "bytes_per_particle", where);
+    bar.values.back() = std::max(0.0, peak - arrays);
+    bar.note = thousands(std::max(peak, arrays)) + " B";
+    chart.bars.push_back(std::move(bar));
+  }
+  if (chart.bars.empty()) throw std::invalid_argument("bench document: no fixed case with its arrays' bytes to draw");
   return chart;
 }
 
@@ -182,11 +259,20 @@ std::vector<std::string> write_bench_charts(const nlohmann::json& bench, const s
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw std::invalid_argument("no such folder: " + dir);
   std::vector<std::string> written;
-  bool fixed = false;
-  for (const nlohmann::json& c : cases_of(bench)) fixed = fixed || !is_scaling_sweep(c);
+  bool fixed = false, held = false;
+  for (const nlohmann::json& c : cases_of(bench)) {
+    if (is_scaling_sweep(c)) continue;
+    fixed = true;
+    for (const nlohmann::json& run : runs_of(c, case_name(c))) held = held || run.contains("held_bytes");
+  }
   if (fixed) {
     const std::string path = (fs::path(dir) / "phases.png").string();
     plot::write_png(path, phase_chart(bench), 1100);
+    written.push_back(path);
+  }
+  if (held) {
+    const std::string path = (fs::path(dir) / "memory.png").string();
+    plot::write_png(path, memory_chart(bench), 1100);
     written.push_back(path);
   }
   const plot::ScatterPlot scaling = scaling_chart(bench);

@@ -1,6 +1,6 @@
 // Pictures of `sph bench`'s results (its --json document; docs/performance.md): where each
-// fixed case's step goes, phase by phase, and how the cost per particle-step holds from
-// 10k to 1M particles. Drawn from the document alone, so an earlier run's file can be
+// fixed case's step goes, phase by phase, where its bytes per particle go, and how the cost
+// per particle-step holds from 10k to 1M particles. Drawn from the document alone, so an earlier run's file can be
 // drawn again (`sph bench --from FILE --plot DIR`).
 #pragma once
 
@@ -25,13 +25,21 @@ bool is_scaling_sweep(const nlohmann::json& bench_case);
 // lacks what a bar needs, or has no fixed case.
 plot::StackedBarChart phase_chart(const nlohmann::json& bench);
 
+// Where each case's bytes per particle go (its run with the most threads; the sweep left
+// out): the arrays it holds at the end of its timed steps ("held_bytes"), gathered by kind,
+// and the rest of its peak resident growth ("bytes_per_particle") beyond them: what the
+// build, the allocator and a step's transients took. Cases without held_bytes (files
+// written before them) are left out; throws std::invalid_argument where none is left.
+plot::StackedBarChart memory_chart(const nlohmann::json& bench);
+
 // The sweep's median ns per particle-step against particles, one series per thread count,
 // each with the line 1.25 times its cheapest point (issue 7: flat within 25%). No series
 // when the document has no sweep case.
 plot::ScatterPlot scaling_chart(const nlohmann::json& bench);
 
-// Writes DIR/phases.png where the document has a fixed case and DIR/scaling.png where it
-// has sweep points (DIR must exist); returns the files written.
+// Writes DIR/phases.png and DIR/memory.png where the document has a fixed case (memory.png
+// where one has held_bytes), and DIR/scaling.png where it has sweep points (DIR must
+// exist); returns the files written.
 std::vector<std::string> write_bench_charts(const nlohmann::json& bench, const std::string& dir);
 
 // `sph bench --plot DIR [--from FILE]`, with the command line's exit codes (0 ok, 1 the

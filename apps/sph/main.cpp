@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--memory", bench.memory, "also print where the bytes per particle go, array by array");
   bench_cmd->add_option("--root", bench.root, "source tree with the cases' scenes (default: the one sph was built from)");
   std::string bench_plot, bench_from;
-  bench_cmd->add_option("--plot", bench_plot, "also draw the results into this folder: phases.png, scaling.png");
+  bench_cmd->add_option("--plot", bench_plot, "also draw the results into this folder: phases.png, memory.png, scaling.png");
   auto* bench_from_opt =
       bench_cmd->add_option("--from", bench_from, "draw an earlier run's --json file (with --plot) instead of running");
   for (const char* measuring : {"--json", "--cases", "--threads", "--steps", "--quick", "--list", "--memory", "--root"})

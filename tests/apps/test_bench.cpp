@@ -246,7 +246,7 @@ TEST(Bench, PlotDrawsTheRunAndTheSameFromItsJson) {
   const auto r = run_sph("bench --quick --cases 'scaling/10k$|^elastic_block' --threads 1 --steps 3 --json " + file +
                          " --plot " + drawn);
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  for (const char* name : {"phases.png", "scaling.png"}) {
+  for (const char* name : {"phases.png", "memory.png", "scaling.png"}) {
     const auto path = std::filesystem::path(drawn) / name;
     EXPECT_NE(r.out.find("chart: " + path.string()), std::string::npos) << r.out;
     EXPECT_GT(std::filesystem::file_size(path), 1000u) << name;
@@ -259,7 +259,7 @@ TEST(Bench, PlotDrawsTheRunAndTheSameFromItsJson) {
   const auto from = run_sph("bench --from " + file + " --plot " + again);
   ASSERT_EQ(from.exit_code, 0) << from.out;
   EXPECT_EQ(from.out.find("sph bench ["), std::string::npos) << "a case ran\n" << from.out;
-  for (const char* name : {"phases.png", "scaling.png"})
+  for (const char* name : {"phases.png", "memory.png", "scaling.png"})
     EXPECT_EQ(read_text(std::filesystem::path(again) / name), read_text(std::filesystem::path(drawn) / name)) << name;
 }
 

@@ -4,6 +4,7 @@
 // asked; a document that lacks what a chart needs is refused, naming the case.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -82,6 +83,49 @@ TEST(BenchCharts, APhaseBarPerFixedRunInNanosecondsPerParticleStep) {
   EXPECT_NE(chart.title.find("test CPU"), std::string::npos);
 }
 
+// The 16k dam break's 2-thread run holds these arrays, 100 bytes per particle of them, and
+// peaked at 130 (its 1-thread run holds none); the tear's run holds arrays of most kinds.
+json with_held_bytes() {
+  json doc = document();
+  json& fluid = doc["cases"][0]["runs"][1];
+  fluid["held_bytes"] = {{"particles.position", 16000 * 24.0},
+                         {"neighbours.verlet.candidates.index", 16000 * 40.0},
+                         {"neighbours.within_h.index", 16000 * 30.0},
+                         {"handles", 16000 * 6.0}};
+  fluid["bytes_per_particle"] = 130.0;
+  json& tear = doc["cases"][3]["runs"][0];
+  tear["held_bytes"] = {{"particles.mass", 24000 * 8.0}, {"elastic.pair_forces", 24000 * 300.0},
+                        {"elastic.slots", 24000 * 70.0}, {"tearing.disks", 24000 * 2.0},
+                        {"hash.sorted", 24000 * 4.0}, {"fluid_passes.force_input", 24000 * 64.0},
+                        {"elastic.visibility", 24000 * 80.0}};
+  tear["bytes_per_particle"] = 500.0;  // (less than the arrays: no rest is drawn)
+  doc["cases"][1]["runs"][1]["held_bytes"] = {{"particles.position", 240000.0}};  // a sweep point: not drawn
+  doc["cases"][1]["runs"][1]["bytes_per_particle"] = 30.0;
+  return doc;
+}
+
+TEST(BenchCharts, AMemoryBarPerFixedCaseGathersItsArraysByKind) {
+  const plot::StackedBarChart chart = memory_chart(with_held_bytes());
+  const std::vector<std::string> kinds = {"particles", "Verlet candidates", "this step's neighbours",
+                                          "hash", "fluid passes", "elastic, per pair",
+                                          "elastic, per slot", "tearing", "other arrays",
+                                          "build, allocator, transients"};
+  ASSERT_EQ(chart.segments, kinds);
+  ASSERT_EQ(chart.bars.size(), 2u);  // the sweep's points and the runs without arrays left out
+  EXPECT_EQ(chart.bars[0].label, "dam_break/16k, 2 threads");  // the run with the most threads
+  EXPECT_EQ(chart.bars[0].values, (std::vector<double>{24, 40, 30, 0, 0, 0, 0, 0, 6, 30}));
+  EXPECT_EQ(chart.bars[0].note, "130 B");
+  EXPECT_EQ(chart.bars[1].label, "stylised_tear/24k/on, 2 threads");
+  EXPECT_EQ(chart.bars[1].values, (std::vector<double>{8, 0, 0, 4, 64, 380, 70, 2, 0, 0}));
+  EXPECT_EQ(chart.bars[1].note, "528 B");  // the arrays, where the peak is less
+  EXPECT_TRUE(std::isnan(chart.bars[0].marker));
+  // Without any arrays' bytes there is nothing to draw; a size that is not one is refused.
+  EXPECT_THROW(memory_chart(document()), std::invalid_argument);
+  json bad = with_held_bytes();
+  bad["cases"][0]["runs"][1]["held_bytes"]["handles"] = -1;
+  EXPECT_THROW(memory_chart(bad), std::invalid_argument);
+}
+
 TEST(BenchCharts, TheScalingChartPlotsTheSweepWithItsTwentyFivePercentLine) {
   const plot::ScatterPlot chart = scaling_chart(document());
   EXPECT_TRUE(chart.log_x);
@@ -120,9 +164,11 @@ TEST(BenchCharts, WritesThePicturesThereAre) {
   std::filesystem::remove_all(dir);
   EXPECT_THROW(write_bench_charts(document(), dir.string()), std::invalid_argument);  // no such folder
   std::filesystem::create_directories(dir);
-  const auto written = write_bench_charts(document(), dir.string());
-  ASSERT_EQ(written.size(), 2u);
-  for (const char* name : {"phases.png", "scaling.png"}) {
+  EXPECT_EQ(write_bench_charts(document(), dir.string()).size(), 2u);  // no arrays' bytes: no memory.png
+  EXPECT_FALSE(std::filesystem::exists(dir / "memory.png"));
+  const auto written = write_bench_charts(with_held_bytes(), dir.string());
+  ASSERT_EQ(written.size(), 3u);
+  for (const char* name : {"phases.png", "memory.png", "scaling.png"}) {
     int width = 0, height = 0;
     EXPECT_FALSE(render::read_png((dir / name).string(), &width, &height).empty()) << name;
     EXPECT_GT(width, 0);
