@@ -60,6 +60,14 @@ double particles_of(const nlohmann::json& c, const std::string& name) {
   return total;
 }
 
+// The case's run with the most threads (nullptr: none).
+const nlohmann::json* widest_run(const nlohmann::json& c, const std::string& name) {
+  const nlohmann::json* widest = nullptr;
+  for (const nlohmann::json& run : runs_of(c, name))
+    if (!widest || number(run, "threads", name) > number(*widest, "threads", name)) widest = &run;
+  return widest;
+}
+
 // 3160.4 -> "3,160".
 std::string thousands(double v) {
   std::string digits = std::to_string(static_cast<long long>(std::llround(v)));
@@ -163,9 +171,7 @@ plot::StackedBarChart memory_chart(const nlohmann::json& bench) {
     if (is_scaling_sweep(c)) continue;
     const std::string name = case_name(c);
     const double particles = particles_of(c, name);
-    const nlohmann::json* widest = nullptr;
-    for (const nlohmann::json& run : runs_of(c, name))
-      if (!widest || number(run, "threads", name) > number(*widest, "threads", name)) widest = &run;
+    const nlohmann::json* widest = widest_run(c, name);
     if (!widest || !widest->contains("held_bytes")) continue;
     const long threads = static_cast<long>(number(*widest, "threads", name));
     const std::string where = name + " at " + threads_text(threads);
@@ -263,7 +269,8 @@ std::vector<std::string> write_bench_charts(const nlohmann::json& bench, const s
   for (const nlohmann::json& c : cases_of(bench)) {
     if (is_scaling_sweep(c)) continue;
     fixed = true;
-    for (const nlohmann::json& run : runs_of(c, case_name(c))) held = held || run.contains("held_bytes");
+    const nlohmann::json* widest = widest_run(c, case_name(c));  // (the run memory_chart draws)
+    held = held || (widest && widest->contains("held_bytes"));
   }
   if (fixed) {
     const std::string path = (fs::path(dir) / "phases.png").string();

@@ -111,6 +111,10 @@ const CaseRun& speedup_base(const CaseResult& r) {
                            [](const CaseRun& a, const CaseRun& b) { return a.threads < b.threads; });
 }
 
+double speedup(const CaseResult& r, const CaseRun& run) {
+  return run.step_ms.median > 0 ? speedup_base(r).step_ms.median / run.step_ms.median : 0.0;
+}
+
 nlohmann::json machine_info() {
   std::string cpu = "unknown", family, model;
   long logical = 0;
@@ -162,14 +166,14 @@ std::string format_table(const std::vector<CaseResult>& results) {
     for (const CaseRun& run : r.runs) {
       const StepSpread& s = run.step_ms;
       const PhaseMs& p = run.phase_ms;
-      char speedup[32] = "-";
-      if (&run != &base && s.median > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", base.step_ms.median / s.median);
+      char speedup_text[32] = "-";
+      if (&run != &base && s.median > 0) std::snprintf(speedup_text, sizeof speedup_text, "%.2fx", speedup(r, run));
       rows.push_back({r.bench_case->name, count_text(static_cast<double>(run.particles)), std::to_string(run.threads),
                       ms_text(s.median), ms_text(s.p25) + "-" + ms_text(s.p75), ms_text(s.min) + "-" + ms_text(s.max),
                       rebuilds_text(run), count_text(ns_per_particle_step(run)), ms_text(p.hash, true),
                       ms_text(p.density, true), ms_text(p.state, true), ms_text(p.topology, true),
                       ms_text(p.forces, true), ms_text(p.integrate, true), ms_text(p.emit, true),
-                      count_text(bytes_per_particle(run)), speedup});
+                      count_text(bytes_per_particle(run)), speedup_text});
     }
   }
   return markdown_table(header, rows);
@@ -231,23 +235,23 @@ Summary summarise(const std::vector<CaseResult>& results) {
       if (std::find(threads.begin(), threads.end(), run.threads) == threads.end()) threads.push_back(run.threads);
   for (int t : threads) {
     std::vector<double> ns;
-    Summary::Speedup speedup{t, 0, 0, "", ""};
+    Summary::Speedup extremes{t, 0, 0, "", ""};
     for (const CaseResult& r : results) {
       const CaseRun& base = speedup_base(r);
       for (const CaseRun& run : r.runs) {
         if (run.threads != t) continue;
         if (r.bench_case->scaling_sweep) ns.push_back(ns_per_particle_step(run));
         if (&run == &base || !(run.step_ms.median > 0)) continue;
-        const double x = base.step_ms.median / run.step_ms.median;
-        if (speedup.min_case.empty() || x < speedup.min) speedup.min = x, speedup.min_case = r.bench_case->name;
-        if (speedup.max_case.empty() || x > speedup.max) speedup.max = x, speedup.max_case = r.bench_case->name;
+        const double x = speedup(r, run);
+        if (extremes.min_case.empty() || x < extremes.min) extremes.min = x, extremes.min_case = r.bench_case->name;
+        if (extremes.max_case.empty() || x > extremes.max) extremes.max = x, extremes.max_case = r.bench_case->name;
       }
     }
     if (ns.size() >= 2) {
       const auto [lo, hi] = std::minmax_element(ns.begin(), ns.end());
       if (*lo > 0) out.sweep.push_back({t, *lo, *hi, *hi / *lo});
     }
-    if (!speedup.min_case.empty()) out.speedup.push_back(speedup);
+    if (!extremes.min_case.empty()) out.speedup.push_back(extremes);
   }
   return out;
 }
@@ -304,7 +308,7 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
                        run.particles > 0 ? run.resident_bytes / static_cast<double>(run.particles) : 0.0},
                       {"build_s", run.build_s},
                       {"load_average", run.load_average},
-                      {"speedup", s.median > 0 ? base.step_ms.median / s.median : 0.0}});
+                      {"speedup", speedup(r, run)}});
     }
     const CaseRun& first = r.runs.front();
     nlohmann::json particles = {{"total", first.particles}};

@@ -19,6 +19,8 @@ struct CaseResult {
 
 // The run the speed-ups are relative to: 1 thread if measured, else the fewest threads.
 const CaseRun& speedup_base(const CaseResult& r);
+// The base run's median over this run's (0 where the run has no median).
+double speedup(const CaseResult& r, const CaseRun& run);
 
 // CPU model (/proc/cpuinfo), logical CPUs, OMP_WAIT_POLICY and the load average now.
 nlohmann::json machine_info();
