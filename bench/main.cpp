@@ -2,8 +2,10 @@
 #include <benchmark/benchmark.h>
 
 #include "cases.h"
+#include "runner/openmp_wait.h"
 
 int main(int argc, char** argv) {
+  sph::choose_openmp_wait(argv, "GOMP_SPINCOUNT", sph::kSphSpinCount);  // as sph does
   sph_bench::register_dam_break_cases();
   sph_bench::register_tearing_cases();
   benchmark::Initialize(&argc, argv);

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "runner/openmp_wait.h"
 #include "runner/version.h"
 
 namespace sph::bench {
@@ -144,14 +145,15 @@ nlohmann::json machine_info() {
   return {{"cpu", cpu},
           {"logical_cpus", logical},
           {"omp_wait_policy", wait_policy ? wait_policy : "(unset)"},
+          {"openmp_wait", openmp_wait_setting()},
           {"load_average", load_average()}};
 }
 
 std::string machine_line(const nlohmann::json& machine) {
   const nlohmann::json build = build_info();
   return machine["cpu"].get<std::string>() + ", " + std::to_string(machine["logical_cpus"].get<long>()) +
-         " logical CPUs, load " + machine["load_average"].get<std::string>() + ", OMP_WAIT_POLICY " +
-         machine["omp_wait_policy"].get<std::string>() + "; sph " + build["version"].get<std::string>() + " (commit " +
+         " logical CPUs, load " + machine["load_average"].get<std::string>() + ", " +
+         machine["openmp_wait"].get<std::string>() + "; sph " + build["version"].get<std::string>() + " (commit " +
          build["commit"].get<std::string>() + ", " + build["build_type"].get<std::string>() + ")";
 }
 

@@ -22,7 +22,8 @@ const CaseRun& speedup_base(const CaseResult& r);
 // The base run's median over this run's (0 where the run has no median).
 double speedup(const CaseResult& r, const CaseRun& run);
 
-// CPU model (/proc/cpuinfo), logical CPUs, OMP_WAIT_POLICY and the load average now.
+// CPU model (/proc/cpuinfo), logical CPUs, how idle OpenMP threads wait (OMP_WAIT_POLICY as
+// set, and openmp_wait_setting()) and the load average now.
 nlohmann::json machine_info();
 
 // One line for the top of the table: the machine and the build.

@@ -7,11 +7,15 @@
 #include "charts/bench_charts.h"
 #include "render/render_run.h"
 #include "runner/bench.h"
+#include "runner/openmp_wait.h"
 #include "runner/run.h"
 #include "runner/version.h"
 #include "study/trade_study.h"
 
 int main(int argc, char** argv) {
+  // A short spin, then sleep: near the idle speed of libgomp's default without its collapse when
+  // another parallel program shares the cores (openmp_wait.h). A user's own setting wins.
+  sph::choose_openmp_wait(argv, "GOMP_SPINCOUNT", sph::kSphSpinCount);
   CLI::App app{"sph: SPH fluids and tearable soft bodies in one particle loop"};
   app.require_subcommand(0, 1);
   bool show_version = false;

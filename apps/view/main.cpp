@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "render/png_io.h"
+#include "runner/openmp_wait.h"
 #include "view/script.h"
 #include "view/viewer.h"
 
@@ -114,9 +115,10 @@ std::string key_name(unsigned char k) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // OpenMP threads that spin while idle would take the cores Mesa's rasteriser draws with;
-  // set before the runtime starts (a user's own setting wins).
-  setenv("OMP_WAIT_POLICY", "passive", 0);
+  // OpenMP threads that spin while idle would take the cores Mesa's rasteriser draws with. A
+  // setenv here would come too late (libgomp reads it before main): this starts the viewer again
+  // with it (openmp_wait.h). A user's own setting wins.
+  sph::choose_openmp_wait(argv, "OMP_WAIT_POLICY", "passive");
   CLI::App app{"sph-view: watch a scene run, pull it and cut it"};
   std::string scene, script_file;
   std::vector<std::string> sets;

@@ -30,12 +30,13 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   out << text;
 }
 
-// Runs `sph ARGS` through the shell (arguments are passed as written).
-inline CommandResult run_sph(const std::string& args) {
+// Runs `sph ARGS` through the shell (arguments are passed as written); `env`, when given, is
+// put before it (for example `env -u NAME`).
+inline CommandResult run_sph(const std::string& args, const std::string& env = "") {
   static int counter = 0;
   const auto log = std::filesystem::temp_directory_path() /
                    ("sph_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".log");
-  const std::string cmd = std::string(SPH_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+  const std::string cmd = env + (env.empty() ? "" : " ") + SPH_BINARY + " " + args + " > " + log.string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

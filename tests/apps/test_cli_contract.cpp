@@ -6,6 +6,7 @@
 
 #include "cli_helpers.h"
 #include "common/frame_io.h"
+#include "runner/openmp_wait.h"
 
 namespace sph::test {
 namespace {
@@ -82,6 +83,29 @@ TEST(CliContract, VersionNamesCommitCompilerAndFlags) {
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("commit"), std::string::npos);
   EXPECT_NE(r.out.find("-ffp-contract=off"), std::string::npos) << r.out;
+}
+
+// libgomp reads how idle threads wait before main: sph sets its short spin by starting again
+// with it, keeping its arguments, and leaves a user's own setting alone (runner/openmp_wait.h).
+TEST(CliContract, ChoosesHowIdleThreadsWaitUnlessTheUserDid) {
+  const std::string unset = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT";
+  auto r = run_sph("--version", unset + " OMP_DISPLAY_ENV=verbose");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find(std::string("openmp wait: GOMP_SPINCOUNT=") + kSphSpinCount + "\n"), std::string::npos) << r.out;
+  // libgomp's own report of the spin it uses (OMP_DISPLAY_ENV), last printed by the process that
+  // ran: a setenv inside main would leave it at libgomp's default.
+  const std::size_t spin = r.out.rfind("GOMP_SPINCOUNT = ");
+  ASSERT_NE(spin, std::string::npos) << r.out;
+  EXPECT_EQ(r.out.substr(spin, 23), std::string("GOMP_SPINCOUNT = '") + kSphSpinCount + "'") << r.out;
+  r = run_sph("--version", unset + " OMP_WAIT_POLICY=passive");
+  EXPECT_NE(r.out.find("openmp wait: OMP_WAIT_POLICY=passive\n"), std::string::npos) << r.out;
+  r = run_sph("--version", unset + " GOMP_SPINCOUNT=7");
+  EXPECT_NE(r.out.find("openmp wait: GOMP_SPINCOUNT=7\n"), std::string::npos) << r.out;
+
+  TempDir dir("openmp_wait");  // the re-started sph got every argument
+  r = run_sph("run " + kScene + " --out " + dir.str() + " --steps 10 --every 5 --quiet", unset);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(read_text(dir.path / "summary.json"))["steps"], 10) << r.out;
 }
 
 TEST(CliContract, DiffFindsADifferenceAndExitsFour) {

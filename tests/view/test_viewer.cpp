@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "render/png_io.h"
 
@@ -31,8 +32,10 @@ Session run_viewer(const std::string& name, const std::string& script, int displ
   std::string text = script;
   for (std::size_t at; (at = text.find("@/")) != std::string::npos;) text.replace(at, 2, s.dir.string() + "/");
   std::ofstream(s.dir / "script.txt") << text;
-  // Each test starts its search for a free display elsewhere: ctest runs two at once.
-  const std::string cmd = "xvfb-run -a -n " + std::to_string(display) + " -s '-screen 0 1024x768x24' " + std::string(SPH_VIEW) + " " + SPH_SOURCE_DIR +
+  // Each test starts its search for a free display elsewhere: ctest runs two at once. Without a
+  // wait setting of its own, as a user starts it (the viewer then chooses one).
+  const std::string cmd = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose xvfb-run -a -n " + std::to_string(display) +
+                          " -s '-screen 0 1024x768x24' " + std::string(SPH_VIEW) + " " + SPH_SOURCE_DIR +
                           "/scenes/elastic/jelly_drop.json --set 'solver.gravity=[0,0,0]' --steps-per-frame 5 "
                           "--script " + (s.dir / "script.txt").string() + " > " + (s.dir / "log.txt").string() + " 2>&1";
   s.exit_code = std::system(cmd.c_str());
@@ -73,6 +76,12 @@ TEST(Viewer, AGrabPullsTheBodyTowardTheCursor) {
   const Eigen::Vector3d moved = vec(after["centre_of_mass"]) - vec(before["centre_of_mass"]);
   EXPECT_GT(moved.normalized().dot((target - start).normalized()), 0.8) << moved.transpose();
   EXPECT_EQ(after["pieces"].get<double>(), 1);  // a gentle pull tears nothing
+  // The viewer had libgomp sleep at once (a spin count of 0), set before libgomp started: the
+  // runtime's own report of its settings (OMP_DISPLAY_ENV), last printed by the process that ran.
+  const std::string log = (std::stringstream() << std::ifstream(s.dir / "log.txt").rdbuf()).str();
+  const std::size_t spin = log.rfind("GOMP_SPINCOUNT = ");
+  ASSERT_NE(spin, std::string::npos) << log;
+  EXPECT_EQ(log.substr(spin, 20), "GOMP_SPINCOUNT = '0'") << log;
   int w = 0, h = 0;
   const auto rgba = sph::render::read_png((s.dir / "shot.png").string(), &w, &h);
   EXPECT_EQ(w, 960);
