@@ -34,8 +34,9 @@ Session run_viewer(const std::string& name, const std::string& script, int displ
   std::ofstream(s.dir / "script.txt") << text;
   // Each test starts its search for a free display elsewhere: ctest runs two at once. Without a
   // wait setting of its own, as a user starts it (the viewer then chooses one).
-  const std::string cmd = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose xvfb-run -a -n " + std::to_string(display) +
-                          " -s '-screen 0 1024x768x24' " + std::string(SPH_VIEW) + " " + SPH_SOURCE_DIR +
+  const std::string cmd = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose xvfb-run -a -n " +
+                          std::to_string(display) + " -s '-screen 0 1024x768x24' " + std::string(SPH_VIEW) + " " +
+                          SPH_SOURCE_DIR +
                           "/scenes/elastic/jelly_drop.json --set 'solver.gravity=[0,0,0]' --steps-per-frame 5 "
                           "--script " + (s.dir / "script.txt").string() + " > " + (s.dir / "log.txt").string() + " 2>&1";
   s.exit_code = std::system(cmd.c_str());
