@@ -8,6 +8,7 @@
 
 #include "common/frame_io.h"
 #include "runner/bench_cases.h"
+#include "runner/bench_compare.h"
 #include "runner/bench_measure.h"
 #include "runner/bench_report.h"
 #include "runner/run.h"
@@ -93,6 +94,12 @@ int run_bench(const BenchOptions& o, bool& line_open, nlohmann::json* document) 
   const std::string root = o.root.empty() ? std::string(SPH_SOURCE_DIR) : o.root;
   if (!fs::is_directory(fs::path(root) / "scenes"))
     throw InputError("--root", root + " has no scenes/ folder (the source tree the cases' scenes come from)");
+  // Read before measuring: a wrong file is told at once, not after the runs.
+  nlohmann::json before;
+  if (!o.compare_path.empty()) {
+    before = bench::read_bench_document(o.compare_path, "--compare");
+    bench::check_comparable(before, o.compare_path);
+  }
 
   const nlohmann::json machine = bench::machine_info();
   std::vector<bench::CaseResult> results;
@@ -121,7 +128,7 @@ int run_bench(const BenchOptions& o, bool& line_open, nlohmann::json* document) 
   if (const std::string summary = bench::format_summary(bench::summarise(results)); !summary.empty())
     std::printf("\n%s", summary.c_str());
   if (o.memory) std::printf("\n%s", bench::format_memory_table(results).c_str());
-  if (!o.json_path.empty() || document) {
+  if (!o.json_path.empty() || document || !o.compare_path.empty()) {
     const nlohmann::json options = {{"command", o.command_line},
                                     {"cases", o.cases},
                                     {"threads", threads},
@@ -129,6 +136,10 @@ int run_bench(const BenchOptions& o, bool& line_open, nlohmann::json* document) 
                                     {"quick", o.quick}};
     nlohmann::json j = bench::bench_json(results, machine, options);
     if (!o.json_path.empty()) io::write_file_atomically(o.json_path, j.dump(2) + "\n");
+    if (!o.compare_path.empty()) {
+      const bench::Comparison comparison = bench::compare(before, j, o.compare_path, "this run");
+      std::printf("\n%s", bench::format_comparison(comparison, o.compare_path, "this run").c_str());
+    }
     if (document) *document = std::move(j);
   }
   return kExitOk;
@@ -144,6 +155,20 @@ int bench_command(const BenchOptions& options, nlohmann::json* document) {
     if (line_open) std::fprintf(stderr, "\n");
     std::cerr << "sph bench: " << e.what() << "\n";
     return dynamic_cast<const InputError*>(&e) ? kExitBadInput : kExitFailure;
+  }
+}
+
+int compare_command(const std::string& before_path, const std::string& after_path) {
+  try {
+    const nlohmann::json after = bench::read_bench_document(after_path, "--from");
+    const nlohmann::json before = bench::read_bench_document(before_path, "--compare");
+    std::printf("%s", bench::format_comparison(bench::compare(before, after, before_path, after_path), before_path,
+                                               after_path)
+                          .c_str());
+    return kExitOk;
+  } catch (const InputError& e) {
+    std::cerr << "sph bench: " << e.what() << "\n";
+    return kExitBadInput;
   }
 }
 

@@ -24,22 +24,6 @@ double bytes_per_particle(const CaseRun& run) {
   return run.particles > 0 ? run.peak_bytes / static_cast<double>(run.particles) : 0;
 }
 
-// About three significant digits, never in exponent form; "-" for a phase that did not run
-// (what it shows then, under 0.5 us, is the cost of reading the clock).
-std::string ms_text(double ms, bool dash_for_zero = false) {
-  if (dash_for_zero && ms < 0.0005) return "-";
-  char s[32];
-  if (ms >= 100)
-    std::snprintf(s, sizeof s, "%.0f", ms);
-  else if (ms >= 10)
-    std::snprintf(s, sizeof s, "%.1f", ms);
-  else if (ms >= 1)
-    std::snprintf(s, sizeof s, "%.2f", ms);
-  else
-    std::snprintf(s, sizeof s, "%.3f", ms);
-  return s;
-}
-
 // 1234567 -> "1,234,567".
 std::string count_text(double value) {
   const std::string digits = std::to_string(static_cast<long long>(value + 0.5));
@@ -69,9 +53,32 @@ std::string utc_now() {
   return s;
 }
 
-// A Markdown table with its columns padded to line up: the first column (names) left,
-// the others (numbers) right.
-std::string markdown_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+// "N x M": N of the timed steps rebuilt the neighbour candidates, taking M ms each on average
+// ("-" without lists or rebuilds).
+std::string rebuilds_text(const CaseRun& run) {
+  if (run.rebuild_steps == 0) return "-";
+  return std::to_string(run.rebuild_steps) + " x " + ms_text(run.rebuild_step_ms_mean);
+}
+
+}  // namespace
+
+std::string ms_text(double ms, bool dash_for_zero) {
+  if (dash_for_zero && ms < 0.0005) return "-";
+  char s[32];
+  if (ms >= 100)
+    std::snprintf(s, sizeof s, "%.0f", ms);
+  else if (ms >= 10)
+    std::snprintf(s, sizeof s, "%.1f", ms);
+  else if (ms >= 1)
+    std::snprintf(s, sizeof s, "%.2f", ms);
+  else
+    std::snprintf(s, sizeof s, "%.3f", ms);
+  return s;
+}
+
+std::string markdown_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
+                           const std::vector<bool>& left) {
+  auto is_left = [&](std::size_t c) { return c == 0 || (c < left.size() && left[c]); };
   std::vector<std::size_t> width(header.size());
   for (std::size_t c = 0; c < header.size(); ++c) {
     width[c] = header[c].size();
@@ -83,27 +90,18 @@ std::string markdown_table(const std::vector<std::string>& header, const std::ve
     for (std::size_t c = 0; c < cells.size(); ++c) {
       // Text left, numbers right, as they read best.
       const std::string pad(width[c] - cells[c].size(), ' ');
-      out << ' ' << (c == 0 ? cells[c] + pad : pad + cells[c]) << " |";
+      out << ' ' << (is_left(c) ? cells[c] + pad : pad + cells[c]) << " |";
     }
     out << "\n";
   };
   line(header);
   out << "|";
-  for (std::size_t c = 0; c < header.size(); ++c)  // ":--" left-aligns the case names, "--:" the numbers right
-    out << (c == 0 ? ":" : "") << std::string(width[c] + 1, '-') << (c == 0 ? "" : ":") << "|";
+  for (std::size_t c = 0; c < header.size(); ++c)  // ":--" left-aligns the names and text, "--:" the numbers right
+    out << (is_left(c) ? ":" : "") << std::string(width[c] + 1, '-') << (is_left(c) ? "" : ":") << "|";
   out << "\n";
   for (const auto& row : rows) line(row);
   return out.str();
 }
-
-// "N x M": N of the timed steps rebuilt the neighbour candidates, taking M ms each on average
-// ("-" without lists or rebuilds).
-std::string rebuilds_text(const CaseRun& run) {
-  if (run.rebuild_steps == 0) return "-";
-  return std::to_string(run.rebuild_steps) + " x " + ms_text(run.rebuild_step_ms_mean);
-}
-
-}  // namespace
 
 const CaseRun& speedup_base(const CaseResult& r) {
   const auto one = std::find_if(r.runs.begin(), r.runs.end(), [](const CaseRun& run) { return run.threads == 1; });

@@ -17,6 +17,14 @@ struct CaseResult {
   std::vector<CaseRun> runs;
 };
 
+// About three significant digits, never in exponent form; with dash_for_zero, "-" under
+// 0.5 us (a phase that did not run: what it shows then is the cost of reading the clock).
+std::string ms_text(double ms, bool dash_for_zero = false);
+// A Markdown table with its columns padded to line up: the first column (names) and those
+// `left` marks (text) to the left, the others (numbers) to the right.
+std::string markdown_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
+                           const std::vector<bool>& left = {});
+
 // The run the speed-ups are relative to: 1 thread if measured, else the fewest threads.
 const CaseRun& speedup_base(const CaseResult& r);
 // The base run's median over this run's (0 where the run has no median).

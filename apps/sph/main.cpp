@@ -143,8 +143,10 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--root", bench.root, "source tree with the cases' scenes (default: the one sph was built from)");
   std::string bench_plot, bench_from;
   bench_cmd->add_option("--plot", bench_plot, "also draw the results into this folder: phases.png, memory.png, scaling.png");
-  auto* bench_from_opt =
-      bench_cmd->add_option("--from", bench_from, "draw an earlier run's --json file (with --plot) instead of running");
+  bench_cmd->add_option("--compare", bench.compare_path,
+                        "compare the results with an earlier run's --json file, case by case (medians, spreads)");
+  auto* bench_from_opt = bench_cmd->add_option(
+      "--from", bench_from, "use an earlier run's --json file instead of running (with --plot, --compare or both)");
   for (const char* measuring : {"--json", "--cases", "--threads", "--steps", "--quick", "--list", "--memory", "--root"})
     bench_from_opt->excludes(measuring);
 
@@ -213,13 +215,18 @@ int main(int argc, char** argv) {
   if (*bench_cmd) {
     if (bench_steps_opt->count()) bench.steps = bench_steps;
     for (int a = 0; a < argc; ++a) bench.command_line += (a ? " " : "") + std::string(argv[a]);
-    if (bench_from_opt->count() && bench_plot.empty()) {
-      std::fprintf(stderr, "sph bench: --from needs --plot DIR (the folder to draw into)\n");
+    if (bench_from_opt->count() && bench_plot.empty() && bench.compare_path.empty()) {
+      std::fprintf(stderr, "sph bench: --from needs --plot DIR (the folder to draw into) or --compare FILE\n");
       return sph::kExitBadInput;
     }
+    if (bench_from_opt->count() && bench_plot.empty()) return sph::compare_command(bench.compare_path, bench_from);
     if (bench_plot.empty() || bench.list) return sph::bench_command(bench);
     if (const int code = sph::charts::prepare_chart_folder(bench_plot); code != 0) return code;
-    if (bench_from_opt->count()) return sph::charts::draw_charts_from_file(bench_from, bench_plot);
+    if (bench_from_opt->count()) {
+      if (!bench.compare_path.empty())
+        if (const int code = sph::compare_command(bench.compare_path, bench_from); code != 0) return code;
+      return sph::charts::draw_charts_from_file(bench_from, bench_plot);
+    }
     nlohmann::json document;
     const int code = sph::bench_command(bench, &document);
     if (code != sph::kExitOk) return code;
