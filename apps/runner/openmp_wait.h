@@ -3,9 +3,9 @@
 // libgomp reads OMP_WAIT_POLICY and GOMP_SPINCOUNT once, when the program is loaded (before
 // main), so a setting made in main takes effect only in a program started again with it.
 // Measured here (docs/performance.md, "Shared machines"): libgomp's default (spin about 3 ms
-// at every wait, then sleep) makes two 2-thread programs on 2 cores 12 to 25 times slower,
-// passive (sleep at once) costs 5-8% on an idle machine, and a short spin then sleep keeps the
-// idle speed with most of passive's safety.
+// at every wait, then sleep) makes two 2-thread programs on 2 cores 12 times slower than
+// passive does (25 times the idle step), passive (sleep at once) costs 5-8% on an idle
+// machine, and a short spin then sleep keeps the idle speed with most of passive's safety.
 #pragma once
 
 #include <string>
