@@ -15,6 +15,7 @@ namespace {
 struct RunFigures {
   double median = 0, p25 = 0, p75 = 0;
   long timed_steps = 0;
+  long particles = 0;  // the case's (0 where the document does not say)
 };
 
 double number_at(const nlohmann::json& j, const char* key, const std::string& where) {
@@ -37,6 +38,11 @@ std::vector<std::pair<std::pair<std::string, int>, RunFigures>> runs_of(const nl
     const std::string name = one["name"].get<std::string>();
     const bool has_steps = one.contains("timed_steps") && one["timed_steps"].is_number();
     const long timed = has_steps ? one["timed_steps"].get<long>() : 0;
+    const nlohmann::json* total = one.contains("particles") && one["particles"].is_object() &&
+                                          one["particles"].contains("total") && one["particles"]["total"].is_number()
+                                      ? &one["particles"]["total"]
+                                      : nullptr;
+    const long particles = total ? total->get<long>() : 0;
     for (std::size_t r = 0; r < one["runs"].size(); ++r) {
       const nlohmann::json& run = one["runs"][r];
       const std::string at = where + " (" + name + ").runs[" + std::to_string(r) + "]";
@@ -47,6 +53,7 @@ std::vector<std::pair<std::pair<std::string, int>, RunFigures>> runs_of(const nl
       f.p25 = number_at(run["spread_ms"], "p25", at + ".spread_ms");
       f.p75 = number_at(run["spread_ms"], "p75", at + ".spread_ms");
       f.timed_steps = timed;
+      f.particles = particles;
       out.push_back({{name, threads}, f});
     }
   }
@@ -89,6 +96,7 @@ Comparison compare(const nlohmann::json& before, const nlohmann::json& after, co
   std::map<std::pair<std::string, int>, RunFigures> old_by_key(old_runs.begin(), old_runs.end());
   std::map<std::pair<std::string, int>, bool> matched;
   bool steps_differ = false;
+  std::vector<std::string> resized;  // cases whose particle count changed (each once)
   for (const auto& [key, now] : new_runs) {
     const auto found = old_by_key.find(key);
     if (found == old_by_key.end()) {
@@ -104,6 +112,10 @@ Comparison compare(const nlohmann::json& before, const nlohmann::json& after, co
     else if (now.p25 > then.p75)
       row.verdict = Comparison::Verdict::kSlower;
     steps_differ = steps_differ || (then.timed_steps != now.timed_steps && then.timed_steps > 0 && now.timed_steps > 0);
+    if (then.particles > 0 && now.particles > 0 && then.particles != now.particles &&
+        (resized.empty() || resized.back().rfind(key.first + ":", 0) != 0))
+      resized.push_back(key.first + ": " + std::to_string(then.particles) + " particles before, " +
+                        std::to_string(now.particles) + " after");
     out.rows.push_back(row);
   }
   for (const auto& [key, figures] : old_runs)
@@ -125,6 +137,8 @@ Comparison compare(const nlohmann::json& before, const nlohmann::json& after, co
     out.warnings.push_back("The runs waited differently between parallel regions (" + wait_of(before) + " before, " +
                            wait_of(after) + " after): up to 5% on the shortest steps (docs/performance.md).");
   if (steps_differ) out.warnings.push_back("Some cases timed other steps than before (--steps or --quick).");
+  for (const std::string& r : resized)
+    out.warnings.push_back("The case changed size (" + r + "): its ratio compares different work.");
   return out;
 }
 

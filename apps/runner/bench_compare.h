@@ -22,7 +22,7 @@ struct Comparison {
   };
   std::vector<Row> rows;                       // in the order of `after`
   std::vector<std::string> only_before, only_after;  // "case (N threads)"
-  std::vector<std::string> warnings;  // machines, wait settings or steps that differ
+  std::vector<std::string> warnings;  // machines, wait settings, steps or case sizes that differ
 };
 
 // A --json document from `path`; InputError, naming `option`, when it cannot be read, is not

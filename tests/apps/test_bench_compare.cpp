@@ -79,6 +79,14 @@ TEST(BenchCompare, NamesWhatOnlyOneHasAndDifferentMachines) {
   EXPECT_NE(c.warnings[0].find("cpu A before, cpu B after"), std::string::npos) << c.warnings[0];
   EXPECT_NE(c.warnings[1].find("GOMP_SPINCOUNT=3000 before, OMP_WAIT_POLICY=passive after"), std::string::npos)
       << c.warnings[1];
+  // A case that changed size compares different work.
+  json bigger = before;
+  bigger["cases"][0]["particles"] = {{"total", 16000}};
+  json resized = before;
+  resized["cases"][0]["particles"] = {{"total", 24000}};
+  const auto size_warnings = bench::compare(bigger, resized, "old", "new").warnings;
+  ASSERT_EQ(size_warnings.size(), 1u);  // once for the case, not per thread count
+  EXPECT_NE(size_warnings[0].find("a: 16000 particles before, 24000 after"), std::string::npos) << size_warnings[0];
   // Documents from before stop 33 name the policy alone.
   json older = before;
   older["machine"].erase("openmp_wait");
