@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 #include <utility>
 
 #include "common/types.h"
@@ -94,16 +95,17 @@ Comparison compare(const nlohmann::json& before, const nlohmann::json& after, co
   const auto old_runs = runs_of(before, before_label + ": ");
   const auto new_runs = runs_of(after, after_label + ": ");
   std::map<std::pair<std::string, int>, RunFigures> old_by_key(old_runs.begin(), old_runs.end());
-  std::map<std::pair<std::string, int>, bool> matched;
+  std::set<std::pair<std::string, int>> matched;
   bool steps_differ = false;
-  std::vector<std::string> resized;  // cases whose particle count changed (each once)
+  std::vector<std::string> resized;  // cases whose particle count changed, each once
+  std::set<std::string> resized_names;
   for (const auto& [key, now] : new_runs) {
     const auto found = old_by_key.find(key);
     if (found == old_by_key.end()) {
       out.only_after.push_back(run_label(key));
       continue;
     }
-    matched[key] = true;
+    matched.insert(key);
     const RunFigures& then = found->second;
     Comparison::Row row{.name = key.first, .threads = key.second, .before_ms = then.median, .after_ms = now.median};
     row.ratio = then.median > 0 ? now.median / then.median : 0;
@@ -113,7 +115,7 @@ Comparison compare(const nlohmann::json& before, const nlohmann::json& after, co
       row.verdict = Comparison::Verdict::kSlower;
     steps_differ = steps_differ || (then.timed_steps != now.timed_steps && then.timed_steps > 0 && now.timed_steps > 0);
     if (then.particles > 0 && now.particles > 0 && then.particles != now.particles &&
-        (resized.empty() || resized.back().rfind(key.first + ":", 0) != 0))
+        resized_names.insert(key.first).second)
       resized.push_back(key.first + ": " + std::to_string(then.particles) + " particles before, " +
                         std::to_string(now.particles) + " after");
     out.rows.push_back(row);
