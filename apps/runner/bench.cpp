@@ -166,9 +166,9 @@ int compare_command(const std::string& before_path, const std::string& after_pat
                                                after_path)
                           .c_str());
     return kExitOk;
-  } catch (const InputError& e) {
+  } catch (const std::exception& e) {
     std::cerr << "sph bench: " << e.what() << "\n";
-    return kExitBadInput;
+    return dynamic_cast<const InputError*>(&e) ? kExitBadInput : kExitFailure;
   }
 }
 
