@@ -63,7 +63,6 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   kinematics_.assign(n, SlotKinematics{Vec4::Zero(), Vec4::Zero(), Vec4::Zero()});
   for (std::size_t s = 0; s < n; ++s) kinematics_[s].X << reference_[s], 0;
   rotation_.assign(n, Mat3::Identity());
-  strain_.assign(n, Mat3::Zero());
   stress_.assign(n, Mat3::Zero());
   force_terms_.assign(n, SlotForceTerms{Mat43::Zero(), Mat43::Zero(), 0, 0});
   damping_power_.assign(n, 0);
@@ -417,7 +416,6 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.reference_matrices", correction_);
   out.add("elastic.reference_matrices", reference_projector_);
   out.add("elastic.state_matrices", rotation_);
-  out.add("elastic.state_matrices", strain_);
   out.add("elastic.state_matrices", stress_);
   out.add("elastic.state_matrices", deformation_);
   out.add("elastic.force_inputs", force_terms_);
@@ -509,6 +507,14 @@ void ElasticSolid::set_youngs_modulus(std::int32_t material, Real youngs_modulus
 // One slot alone (its bits are those it gets in a group of four: each lane computes alone).
 void ElasticSolid::refresh_slot(Index s) { store(SlotGroup{{s}, 1}, evaluate<Real>(SlotGroup{{s}, 1}, kinematics_)); }
 
+// (Warm-started from the rotation the step found, Newton's iteration stops at once: the
+// strain of the step's stress, to round-off.)
+Mat3 ElasticSolid::strain(Index slot) const {
+  Mat3 out;
+  unpacked_lanes(evaluate<Real>(SlotGroup{{slot}, 1}, kinematics_).state.strain, &out);
+  return out;
+}
+
 ElasticSolid::SlotGroup ElasticSolid::slot_group(Index g) const {
   SlotGroup group;
   const Index first = g * kLanes, n = static_cast<Index>(particle_.size());
@@ -573,14 +579,13 @@ void scatter_padded_columns(const corotated::M3<T>& m, Real* const* out, int cou
 template <class T>
 void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
   const int count = group.count;
-  Real *rotation[4] = {}, *strain[4] = {}, *stress[4] = {}, *Q[4] = {}, *P[4] = {};  // (lanes past count unused)
+  Real *rotation[4] = {}, *stress[4] = {}, *Q[4] = {}, *P[4] = {};  // (lanes past count unused)
   for (int l = 0; l < count; ++l) {
     const Index s = group.slot[l];
-    rotation[l] = rotation_[s].data(), strain[l] = strain_[s].data(), stress[l] = stress_[s].data();
+    rotation[l] = rotation_[s].data(), stress[l] = stress_[s].data();
     Q[l] = force_terms_[s].Q.data(), P[l] = force_terms_[s].P.data();
   }
   scatter_rows(st.RT, rotation, count);  // R^T by rows: R
-  scatter_rows(st.state.strain, strain, count);
   scatter_rows(st.state.stress, stress, count);
   scatter_padded_columns(st.state.stress_term, Q, count);
   scatter_padded_columns(st.state.predictor, P, count);
@@ -866,7 +871,6 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   permute(correction_);
   permute(reference_projector_);
   permute(rotation_);
-  permute(strain_);
   permute(stress_);
   permute(force_terms_);
   permute(damping_power_);

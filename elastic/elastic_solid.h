@@ -72,7 +72,9 @@ class ElasticSolid : public Extension {
   const ReferencePairs& pairs() const { return pairs_; }
   const Vec3& reference_position(Index slot) const { return reference_[slot]; }  // metres
   const Mat3& rotation(Index slot) const { return rotation_[slot]; }
-  const Mat3& strain(Index slot) const { return strain_[slot]; }   // corotated frame
+  // Corotated frame, at this step's positions: evaluated afresh for the slot (no step reads
+  // the strain, only the stress it gives, so no array holds it).
+  Mat3 strain(Index slot) const;
   const Mat3& stress(Index slot) const { return stress_[slot]; }   // corotated frame, Pa (damping included)
   const Mat3& correction(Index slot) const { return correction_[slot]; }
   Real strain_rate(Index slot) const { return strain_rate_[slot]; }  // |sym grad v|, 1/s
@@ -206,7 +208,7 @@ class ElasticSolid : public Extension {
     a(s.pairs_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
     a(s.particle_), a(s.slot_of_), a(s.material_), a(s.reference_), a(s.kinematics_);
     a(s.volume_), a(s.mass_), a(s.support_), a(s.correction_), a(s.reference_projector_), a(s.rotation_);
-    a(s.strain_), a(s.stress_), a(s.force_terms_), a(s.damping_power_), a(s.strain_rate_);
+    a(s.stress_), a(s.force_terms_), a(s.damping_power_), a(s.strain_rate_);
     a(s.reference_pair_count_), a(s.broken_pairs_), a(s.dead_pairs_), a(s.break_length_), a(s.overstretched_);
     a(s.deformation_), a(s.dissipated_), a(s.svd_fallbacks_), a(s.any_hourglass_);
   }
@@ -237,7 +239,7 @@ class ElasticSolid : public Extension {
   std::vector<Mat3> correction_;      // L
   std::vector<Mat3> reference_projector_;  // B L^T, B = sum_j V_j grad_i W_ij X_ji^T (the identity when L = B^-1)
   std::vector<Mat3> rotation_;        // R (also the warm start of the next step)
-  std::vector<Mat3> strain_, stress_;
+  std::vector<Mat3> stress_;
   std::vector<SlotForceTerms> force_terms_;  // what a pair's force reads of each end
   std::vector<Real> damping_power_;   // V sigma_damping : d eps/dt
   std::vector<Real> strain_rate_;

@@ -63,10 +63,10 @@ TEST(MemoryUsage, AnElasticSceneWithoutPressureHoldsNoNeighbourLists) {
   EXPECT_EQ(part(m, "hash.sorted") + part(m, "hash.particle_cell"), 0u);  // (its cells are configured)
   EXPECT_TRUE(system->neighbours().offset.empty());
   // Its pairs are counted (a lattice body has at least 3 per particle, each two slot
-  // indices), and the rotation, strain and stress of every particle.
+  // indices), and the rotation and stress of every particle.
   const std::size_t n = system->particles().size();
   EXPECT_GE(part(m, "elastic.pairs"), 3 * n * 2 * sizeof(Index));
-  EXPECT_GE(part(m, "elastic.state_matrices"), 3 * n * sizeof(Mat3));
+  EXPECT_GE(part(m, "elastic.state_matrices"), 2 * n * sizeof(Mat3));
 }
 
 }  // namespace

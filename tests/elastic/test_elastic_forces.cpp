@@ -172,15 +172,24 @@ TEST(ElasticForces, UniformDeformationGivesHookesStressInTheInterior) {
     for (auto& x : p.position) x = centre + (Mat3::Identity() + strain) * (x - centre);
     elastic_accelerations(*system);
     const ElasticSolid& solid = elastic_of(*system);
-    Real worst = 0;
+    Real worst = 0, worst_strain = 0, worst_hooke = 0;
     int interior = 0;
     for (std::size_t s = 0; s < solid.slots(); ++s) {
-      const Vec3 X = solid.reference_position(static_cast<Index>(s));
+      const Index slot = static_cast<Index>(s);
+      // strain() is evaluated afresh: it must be the strain this step's stress came from (at
+      // rest no damping stress adds), at every particle, faces included.
+      const Mat3 eps = solid.strain(slot);
+      const Mat3 hooke = lambda * eps.trace() * Mat3::Identity() + 2 * mu * eps;
+      worst_hooke = std::max(worst_hooke, (solid.stress(slot) - hooke).norm() / expected.norm());
+      const Vec3 X = solid.reference_position(slot);
       if ((X - centre).cwiseAbs().maxCoeff() > 0.045 - 2.1 * 0.01) continue;  // a full h from every face
       ++interior;
-      worst = std::max(worst, (solid.stress(static_cast<Index>(s)) - expected).norm() / expected.norm());
+      worst = std::max(worst, (solid.stress(slot) - expected).norm() / expected.norm());
+      worst_strain = std::max(worst_strain, (eps - strain).norm() / strain.norm());
     }
     ASSERT_GT(interior, 0);
+    EXPECT_LT(worst_hooke, 1e-12) << "kernel_correction " << correction;
+    EXPECT_LT(worst_strain, correction ? 1e-3 : 0.05) << "kernel_correction " << correction;
     // The corrected gradient reproduces a linear field exactly; the plain one within 1% only
     // where the kernel is complete and the neighbourhood isotropic enough.
     EXPECT_LT(worst, correction ? 1e-3 : 0.05) << "kernel_correction " << correction;
