@@ -37,6 +37,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   slot_of_.assign(p.size(), -1);
   std::vector<std::int32_t> group;
   std::vector<ParticleId> ids;
+  std::vector<Vec3> reference;  // X, metres (kept in kinematics_)
   int cap = -1;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const auto& e = params_[p.material[i]];
@@ -44,7 +45,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
     slot_of_[i] = static_cast<Index>(particle_.size());
     particle_.push_back(static_cast<Index>(i));
     material_.push_back(p.material[i]);
-    reference_.push_back(p.position[i] * scale);
+    reference.push_back(p.position[i] * scale);
     volume_.push_back(p.mass[i] / e->density);
     mass_.push_back(p.mass[i]);
     support_.push_back(spacing_of.empty() ? system.smoothing_radius()
@@ -57,11 +58,11 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   // Pairs within the smaller support of their two ends (bodies have one spacing, so within
   // a body it is the particle's own unless materials of different supports share it).
   const Real largest_support = support_.empty() ? 0 : *std::max_element(support_.begin(), support_.end());
-  pairs_ = build_reference_pairs(reference_, group, ids, largest_support, std::max(cap, 0), support_);
+  pairs_ = build_reference_pairs(reference, group, ids, largest_support, std::max(cap, 0), support_);
   find_common_support();
   const std::size_t n = particle_.size();
   kinematics_.assign(n, SlotKinematics{Vec4::Zero(), Vec4::Zero(), Vec4::Zero()});
-  for (std::size_t s = 0; s < n; ++s) kinematics_[s].X << reference_[s], 0;
+  for (std::size_t s = 0; s < n; ++s) kinematics_[s].X << reference[s], 0;
   rotation_.assign(n, Mat3::Identity());
   stress_.assign(n, Mat3::Zero());
   force_terms_.assign(n, SlotForceTerms{Mat43::Zero(), Mat43::Zero(), 0, 0});
@@ -70,6 +71,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   for (const auto& e : params_)
     if (e && e->hourglass > 0) any_hourglass_ = true;
   compute_kernel_data();
+  find_common_volume();
   refresh_all_entries();
   compute_corrections();
   overstretched_.assign(n, 0);
@@ -102,7 +104,7 @@ void ElasticSolid::compute_kernel_data() {
 // (pair_kernel computes it again where the entries are refreshed: 8 bytes a pair less).
 void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
   const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
-  const Vec3 X = reference_[b] - reference_[a];
+  const Vec3 X = reference_position(b) - reference_position(a);
   const Real r = X.norm();
   const Real h = pair_support(static_cast<Index>(k));
   const Real r_seen = r + visibility_[k] * h;
@@ -115,7 +117,7 @@ void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
 Real ElasticSolid::pair_kernel(Index k) const {
   if (visibility_[k] >= 1) return 0;  // torn
   const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
-  const Real r = (reference_[b] - reference_[a]).norm();
+  const Real r = (reference_position(b) - reference_position(a)).norm();
   const Real h = pair_support(k);
   return CubicSplineKernel(h).value(r + visibility_[k] * h);  // as compute_pair_kernel_data
 }
@@ -125,7 +127,7 @@ void ElasticSolid::refresh_entries(Index s) {
     const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
     entry_weight_[k] = mass_[t] * pair_kernel(pk);
     entry_gradient_[k] = volume_[t] * pair_dw_[pk];
-    entry_volume_[k] = pairs_.pairs[pk].a == s ? volume_[t] : -volume_[t];
+    if (!entry_volume_.empty()) entry_volume_[k] = pairs_.pairs[pk].a == s ? volume_[t] : -volume_[t];
   }
 }
 
@@ -133,7 +135,8 @@ void ElasticSolid::refresh_all_entries() {
   const std::size_t entries = pairs_.pair_ids.size();
   entry_weight_.resize(entries);
   entry_gradient_.resize(entries);
-  entry_volume_.resize(entries);
+  if (common_volume_ > 0) std::vector<Real>().swap(entry_volume_);
+  else entry_volume_.resize(entries);
   const Index n = static_cast<Index>(pairs_.slots());
 #pragma omp parallel for schedule(static)
   for (Index s = 0; s < n; ++s) refresh_entries(s);
@@ -142,6 +145,7 @@ void ElasticSolid::refresh_all_entries() {
 void ElasticSolid::load_state(StateReader& in) {
   fields(in, *this);
   find_common_support();
+  find_common_volume();
   refresh_all_entries();
 }
 
@@ -160,7 +164,7 @@ void ElasticSolid::compute_correction(Index s) {
   Mat3 B = Mat3::Zero();
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
-    const Vec3 X = reference_[t] - reference_[s];
+    const Vec3 X = reference_position(t) - reference_position(s);
     B -= (volume_[t] * pair_dw_[pk]) * X * X.transpose();
   }
   if (!params_of(s).kernel_correction) {
@@ -237,6 +241,29 @@ void ElasticSolid::find_common_support() {
   common_support_ = support_.empty() ? 0 : support_[0];
   for (Real h : support_)
     if (h != common_support_) common_support_ = 0;
+}
+
+void ElasticSolid::find_common_volume() {
+  common_volume_ = volume_.empty() || !(volume_[0] > 0) ? 0 : volume_[0];
+  for (Real v : volume_)
+    if (v != common_volume_) common_volume_ = 0;
+  first_forward_.assign(common_volume_ > 0 ? particle_.size() : 0, 0);
+  // Pairs are built with a < b and ordered by (a, b), and lists by pair id, so each list
+  // comes in those two parts; should one not, the general sweep runs.
+  for (std::size_t s = 0; s < first_forward_.size(); ++s)
+    if (!find_first_forward(static_cast<Index>(s))) {
+      common_volume_ = 0;
+      std::vector<std::uint32_t>().swap(first_forward_);
+    }
+}
+
+bool ElasticSolid::find_first_forward(Index s) {
+  std::uint32_t k = pairs_.offset[s];
+  while (k < pairs_.end[s] && pairs_.other_slot[k] < s) ++k;
+  first_forward_[s] = k;
+  for (; k < pairs_.end[s]; ++k)
+    if (!(pairs_.other_slot[k] > s)) return false;
+  return true;
 }
 
 namespace {
@@ -396,6 +423,7 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.pair_lists", pairs_.end);
   out.add("elastic.pair_lists", pairs_.pair_ids);
   out.add("elastic.pair_lists", pairs_.other_slot);
+  out.add("elastic.pair_lists", first_forward_);
   out.add("elastic.entry_kernel_data", entry_weight_);
   out.add("elastic.entry_kernel_data", entry_gradient_);
   out.add("elastic.entry_kernel_data", entry_volume_);
@@ -411,7 +439,6 @@ void ElasticSolid::add_memory_usage(MemoryUsage& out) const {
   out.add("elastic.slots", overstretched_);
   out.add("elastic.slots", stress_limit_);
   out.add("elastic.slots", over_limit_);
-  out.add("elastic.positions", reference_);
   out.add("elastic.positions", kinematics_);
   out.add("elastic.reference_matrices", correction_);
   out.add("elastic.reference_matrices", reference_projector_);
@@ -683,10 +710,11 @@ void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
       pairs_.other_slot[w] = pairs_.other_slot[k];
       entry_weight_[w] = entry_weight_[k];
       entry_gradient_[w] = entry_gradient_[k];
-      entry_volume_[w] = entry_volume_[k];
+      if (!entry_volume_.empty()) entry_volume_[w] = entry_volume_[k];
       ++w;
     }
     pairs_.end[s] = w;
+    if (!first_forward_.empty()) find_first_forward(s);  // (removing entries keeps the order)
   }
 }
 
@@ -817,11 +845,19 @@ void ElasticSolid::accumulate_forces(System& system) {
 #pragma omp for schedule(static)
     for (Index k = 0; k < pairs; ++k) pair_force(k, pair_force_[k]);
 #endif
+    // (With one volume, the same doubles in the same order: -V, then +V from first_forward_.)
+    const Real V = common_volume_;
 #pragma omp for schedule(static)  // the slots update_state gave this thread
     for (Index s = 0; s < n; ++s) {
       Vec4 force = Vec4::Zero();
-      for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k)
-        force += entry_volume_[k] * pair_force_[pairs_.pair_ids[k]];
+      if (V > 0) {
+        const std::uint32_t split = first_forward_[s];
+        for (std::uint32_t k = pairs_.offset[s]; k < split; ++k) force += (-V) * pair_force_[pairs_.pair_ids[k]];
+        for (std::uint32_t k = split; k < pairs_.end[s]; ++k) force += V * pair_force_[pairs_.pair_ids[k]];
+      } else {
+        for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k)
+          force += entry_volume_[k] * pair_force_[pairs_.pair_ids[k]];
+      }
       p.acceleration[particle_[s]] += (volume_[s] / mass_[s]) * force.head<3>();
     }
   }
@@ -862,7 +898,6 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
     v.swap(out);
   };
   permute(material_);
-  permute(reference_);
   permute(kinematics_);
   permute(volume_);
   permute(mass_);
@@ -901,6 +936,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   pair_hourglass_.swap(hg);
   visibility_.swap(vis);
   pairs_.rebuild_lists(particle_.size());
+  find_common_volume();
   refresh_all_entries();
   dead_pairs_ = 0;
   if (removed) compute_corrections();

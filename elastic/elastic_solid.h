@@ -70,7 +70,7 @@ class ElasticSolid : public Extension {
   Index particle(Index slot) const { return particle_[slot]; }
   Index slot_of(Index particle) const { return slot_of_[particle]; }  // -1: not elastic
   const ReferencePairs& pairs() const { return pairs_; }
-  const Vec3& reference_position(Index slot) const { return reference_[slot]; }  // metres
+  Vec3 reference_position(Index slot) const { return kinematics_[slot].X.head<3>(); }  // metres
   const Mat3& rotation(Index slot) const { return rotation_[slot]; }
   // Corotated frame, at this step's positions: evaluated afresh for the slot (no step reads
   // the strain, only the stress it gives, so no array holds it).
@@ -160,6 +160,9 @@ class ElasticSolid : public Extension {
   template <BreakCheck kCheck>
   void gather_pairs(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
   void find_common_support();  // common_support_ from support_
+  // common_volume_ from volume_, and where there is one, first_forward_ of every slot.
+  void find_common_volume();
+  bool find_first_forward(Index s);  // false where slot s's list is not in that order
   // Slots updated together, one per lane of Wide.
 #if defined(__AVX2__)
   using Wide = lanes::Lanes;
@@ -206,7 +209,7 @@ class ElasticSolid : public Extension {
   template <class Archive, class Self>
   static void fields(Archive& a, Self& s) {
     a(s.pairs_), a(s.pair_dw_), a(s.pair_hourglass_), a(s.visibility_);
-    a(s.particle_), a(s.slot_of_), a(s.material_), a(s.reference_), a(s.kinematics_);
+    a(s.particle_), a(s.slot_of_), a(s.material_), a(s.kinematics_);
     a(s.volume_), a(s.mass_), a(s.support_), a(s.correction_), a(s.reference_projector_), a(s.rotation_);
     a(s.stress_), a(s.force_terms_), a(s.damping_power_), a(s.strain_rate_);
     a(s.reference_pair_count_), a(s.broken_pairs_), a(s.dead_pairs_), a(s.break_length_), a(s.overstretched_);
@@ -223,16 +226,20 @@ class ElasticSolid : public Extension {
   // pair p to slot t, m_t W_p and V_t W'_p / r (the products those sweeps form), and V_t
   // signed as the pair's force acts on s (+ where s is the pair's first end). Derived:
   // rebuilt whenever the lists or the kernel data change. (Signing V_t in the force sweep
-  // from the other end's slot instead, gathering V_t, made that sweep 7% slower.)
+  // from the other end's slot instead, gathering V_t, made that sweep 7% slower.) Where
+  // every slot has the same volume V (common_volume_), entry_volume_ is empty: a slot's list
+  // holds first the pairs it is the second end of (-V), then those it is the first end of
+  // (+V), and first_forward_ says where the second part starts (8 bytes an entry less).
   std::vector<Real> entry_weight_, entry_gradient_, entry_volume_;
+  std::vector<std::uint32_t> first_forward_;
   std::vector<Vec4> pair_force_;  // scratch of accumulate_forces: pair_force(k) per pair
 
   std::vector<Index> particle_;       // slot -> particle index
   std::vector<Index> slot_of_;        // particle index -> slot or -1
   std::vector<std::int32_t> material_;  // material index of each slot
-  std::vector<Vec3> reference_;       // X, metres
   std::vector<SlotKinematics> kinematics_;  // X, and x (metres) and v of this step
   std::vector<Real> volume_;          // V = m / rho_0
+  Real common_volume_ = 0;            // the volume of every slot, where they share one (else 0)
   std::vector<Real> mass_;
   std::vector<Real> support_;         // kernel support radius, metres
   Real common_support_ = 0;           // the support of every slot, where they share one (else 0)

@@ -74,6 +74,42 @@ TEST(ElasticForces, ForcesSumToZeroUnderAnyDeformation) {
   }
 }
 
+// Where every particle has the same volume, the force sweep signs that volume by the pair's
+// order instead of reading a signed volume per list entry. A second body of another spacing
+// (so another volume), far away, sends the same first body through the general sweep: its
+// forces must keep their bits.
+TEST(ElasticForces, TheSweepForOneVolumeGivesTheGeneralSweepsBits) {
+  const auto one = block_scene(6, 5, 4);
+  auto two = one;
+  two["bodies"].push_back({{"name", "coarse"},
+                           {"material", "jelly"},
+                           {"spacing", 0.013},
+                           {"shape", {{"type", "box"}, {"min", {0.5, 0, 0}}, {"max", {0.578, 0.065, 0.052}}}}});
+  auto uniform = make_system(one), mixed = make_system(two);
+  const std::size_t n = uniform->particles().size();
+  ASSERT_GT(mixed->particles().size(), n);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<Real> u(-0.002, 0.002);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 dx(u(rng), u(rng), u(rng)), v(u(rng), u(rng), u(rng));
+    uniform->particles().position[i] += dx, mixed->particles().position[i] += dx;
+    uniform->particles().velocity_eval[i] = 100 * v, mixed->particles().velocity_eval[i] = 100 * v;
+  }
+  elastic_accelerations(*uniform);
+  elastic_accelerations(*mixed);
+  ASSERT_GT(largest_acceleration(*uniform), 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c)
+      ASSERT_EQ(uniform->particles().acceleration[i][c], mixed->particles().acceleration[i][c]) << "particle " << i;
+  // The two sweeps really differ: only the mixed scene holds a signed volume per entry.
+  const auto entries = [](System& system) { return elastic_of(system).pairs().pair_ids.size(); };
+  const auto entry_bytes = [](System& system) {
+    return system.memory_usage().parts().at("elastic.entry_kernel_data");
+  };
+  EXPECT_EQ(entry_bytes(*uniform), 2 * sizeof(Real) * entries(*uniform));
+  EXPECT_EQ(entry_bytes(*mixed), 3 * sizeof(Real) * entries(*mixed));
+}
+
 TEST(ElasticForces, SymmetricPairsAreTheUnionOfBothCappedDirections) {
   auto j = block_scene(6, 6, 6);
   j["materials"]["jelly"]["kernel_support"] = 2;  // 26 lattice neighbours within 2 spacings: the cap of 20 bites
