@@ -751,7 +751,7 @@ inline __m256d summed_times(const Real* m, const Real* n, __m256d X) {
 // taken for the four pairs at once (one pair at a time, the hourglass term's chain of
 // dependent operations left it waiting on the divider).
 template <bool kHourglass>
-inline void ElasticSolid::four_pair_forces(Index k0, Vec4* out) const {
+inline void ElasticSolid::four_pair_forces(Index k0, Real* out) const {
   __m256d force[4], x[4], squares[4], products[4];
   for (int l = 0; l < 4; ++l) {
     const Index k = k0 + l, a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
@@ -780,7 +780,14 @@ inline void ElasticSolid::four_pair_forces(Index k0, Vec4* out) const {
       force[l] = _mm256_blendv_pd(force[l], sprung, lane_broadcast(stretched, l));
     }
   }
-  for (int l = 0; l < 4; ++l) _mm256_store_pd(out[l].data(), force[l]);
+  // (x0 y0 z0 x1) (y1 z1 x2 y2) (z2 x3 y3 z3): the four forces' padding lanes left out.
+  const __m256d& f0 = force[0];
+  const __m256d &f1 = force[1], &f2 = force[2], &f3 = force[3];
+  _mm256_storeu_pd(out, _mm256_blend_pd(f0, _mm256_permute4x64_pd(f1, 0x00), 0x8));
+  _mm256_storeu_pd(out + 4, _mm256_blend_pd(_mm256_permute4x64_pd(f1, _MM_SHUFFLE(0, 0, 2, 1)),
+                                            _mm256_permute4x64_pd(f2, _MM_SHUFFLE(1, 0, 0, 0)), 0xC));
+  _mm256_storeu_pd(out + 8, _mm256_blend_pd(_mm256_permute4x64_pd(f2, 0xAA),
+                                            _mm256_permute4x64_pd(f3, _MM_SHUFFLE(2, 1, 0, 0)), 0xE));
 }
 
 #endif
@@ -825,7 +832,7 @@ void ElasticSolid::accumulate_forces(System& system) {
   ParticleSet& p = system.particles();
   const Index n = static_cast<Index>(particle_.size());
   const Index pairs = static_cast<Index>(pairs_.pairs.size());
-  pair_force_.resize(pairs);
+  pair_force_.resize(3 * static_cast<std::size_t>(pairs) + 1, 0);
   // Each pair's force once, then each slot gathers its pairs' in list order (the same bits
   // at any thread count): half the work of forming every pair's terms from both ends.
 #pragma omp parallel
@@ -836,27 +843,36 @@ void ElasticSolid::accumulate_forces(System& system) {
     const Index blocks = pairs / 4;
 #pragma omp for schedule(static)
     for (Index q = 0; q < blocks; ++q) {
-      if (any_hourglass_) four_pair_forces<true>(4 * q, &pair_force_[4 * q]);
-      else four_pair_forces<false>(4 * q, &pair_force_[4 * q]);
+      if (any_hourglass_) four_pair_forces<true>(4 * q, &pair_force_[12 * q]);
+      else four_pair_forces<false>(4 * q, &pair_force_[12 * q]);
     }
-#pragma omp for schedule(static)
-    for (Index k = 4 * blocks; k < pairs; ++k) pair_force(k, pair_force_[k]);
+    const Index first_single = 4 * blocks;
 #else
-#pragma omp for schedule(static)
-    for (Index k = 0; k < pairs; ++k) pair_force(k, pair_force_[k]);
+    const Index first_single = 0;
 #endif
+#pragma omp for schedule(static)
+    for (Index k = first_single; k < pairs; ++k) {
+      Vec4 f;
+      pair_force(k, f);
+      Eigen::Map<Vec3> out(&pair_force_[3 * static_cast<std::size_t>(k)]);
+      out = f.head<3>();
+    }
     // (With one volume, the same doubles in the same order: -V, then +V from first_forward_.)
     const Real V = common_volume_;
 #pragma omp for schedule(static)  // the slots update_state gave this thread
     for (Index s = 0; s < n; ++s) {
+      // A pair's x y z and, in the fourth lane, the next pair's x (the array has one entry
+      // more), which the sum carries along and drops: one load and one multiply-add per pair.
+      const auto f = [&](std::uint32_t k) {
+        return Vec4(Eigen::Map<const Vec4>(&pair_force_[3 * static_cast<std::size_t>(pairs_.pair_ids[k])]));
+      };
       Vec4 force = Vec4::Zero();
       if (V > 0) {
         const std::uint32_t split = first_forward_[s];
-        for (std::uint32_t k = pairs_.offset[s]; k < split; ++k) force += (-V) * pair_force_[pairs_.pair_ids[k]];
-        for (std::uint32_t k = split; k < pairs_.end[s]; ++k) force += V * pair_force_[pairs_.pair_ids[k]];
+        for (std::uint32_t k = pairs_.offset[s]; k < split; ++k) force += (-V) * f(k);
+        for (std::uint32_t k = split; k < pairs_.end[s]; ++k) force += V * f(k);
       } else {
-        for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k)
-          force += entry_volume_[k] * pair_force_[pairs_.pair_ids[k]];
+        for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) force += entry_volume_[k] * f(k);
       }
       p.acceleration[particle_[s]] += (volume_[s] / mass_[s]) * force.head<3>();
     }

@@ -193,7 +193,8 @@ class ElasticSolid : public Extension {
   [[gnu::always_inline]] void pair_force(Index k, Vec4& out) const;
 #if defined(__AVX2__)
   template <bool kHourglass>
-  [[gnu::always_inline]] void four_pair_forces(Index k0, Vec4* out) const;  // pairs k0 .. k0 + 3
+  // Pairs k0 .. k0 + 3, into out[0 .. 12) (x y z of each).
+  [[gnu::always_inline]] void four_pair_forces(Index k0, Real* out) const;
 #endif
   void compute_kernel_data();
   void compute_pair_kernel_data(std::size_t k);
@@ -232,7 +233,9 @@ class ElasticSolid : public Extension {
   // (+V), and first_forward_ says where the second part starts (8 bytes an entry less).
   std::vector<Real> entry_weight_, entry_gradient_, entry_volume_;
   std::vector<std::uint32_t> first_forward_;
-  std::vector<Vec4> pair_force_;  // scratch of accumulate_forces: pair_force(k) per pair
+  // Scratch of accumulate_forces: pair_force(k) per pair, x y z at 3 k (unpadded: 8 bytes a
+  // pair less to write and read again than Vec4s).
+  std::vector<Real> pair_force_;
 
   std::vector<Index> particle_;       // slot -> particle index
   std::vector<Index> slot_of_;        // particle index -> slot or -1
