@@ -1,5 +1,7 @@
 #include "runner/build.h"
 
+#include <malloc.h>
+
 #include <fstream>
 #include <cmath>
 #include <limits>
@@ -289,6 +291,10 @@ std::unique_ptr<System> build_system(const Scene& scene, const BuildOptions& opt
                                                       CutSchedule(scene.cuts, scene.cut_paths, scene.units.sim_scale),
                                                       std::move(fibres)));
   }
+  // The set-up's scratch (the fill, the reference pairs' search with its distances) was
+  // freed inside the heap, where glibc keeps it: hand those pages back (the 24k elastic
+  // block's resident growth 2,274 -> 2,229 bytes a particle).
+  malloc_trim(0);
   return system;
 }
 
