@@ -95,7 +95,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
 void ElasticSolid::compute_kernel_data() {
   pair_dw_.resize(pairs_.pairs.size());
   pair_hourglass_.resize(pairs_.pairs.size());
-  visibility_.assign(pairs_.pairs.size(), 0);
+  visibility_.clear();  // (allocated by the first change_visibility)
   for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) compute_pair_kernel_data(k);
 }
 
@@ -107,7 +107,7 @@ void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
   const Vec3 X = reference_position(b) - reference_position(a);
   const Real r = X.norm();
   const Real h = pair_support(static_cast<Index>(k));
-  const Real r_seen = r + visibility_[k] * h;
+  const Real r_seen = r + visibility(static_cast<Index>(k)) * h;
   const CubicSplineKernel kernel(h);
   const Real w = kernel.value(r_seen);
   pair_dw_[k] = r > 0 ? kernel.gradient(X, r_seen).dot(X) / (r * r) : 0;  // W'(r_seen) / r
@@ -115,11 +115,11 @@ void ElasticSolid::compute_pair_kernel_data(std::size_t k) {
 }
 
 Real ElasticSolid::pair_kernel(Index k) const {
-  if (visibility_[k] >= 1) return 0;  // torn
+  if (!pair_alive(k)) return 0;  // torn
   const Index a = pairs_.pairs[k].a, b = pairs_.pairs[k].b;
   const Real r = (reference_position(b) - reference_position(a)).norm();
   const Real h = pair_support(k);
-  return CubicSplineKernel(h).value(r + visibility_[k] * h);  // as compute_pair_kernel_data
+  return CubicSplineKernel(h).value(r + visibility(k) * h);  // as compute_pair_kernel_data
 }
 
 void ElasticSolid::refresh_entries(Index s) {
@@ -638,6 +638,7 @@ void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
 std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
     const std::vector<std::pair<Index, Real>>& increments, const std::vector<Index>& drop) {
   // Only the pairs named are visited (no sweep over every pair unless one goes).
+  if (visibility_.empty() && (!increments.empty() || !drop.empty())) visibility_.assign(pairs_.pairs.size(), 0);
   std::vector<Index> involved;
   involved.reserve(increments.size() + drop.size());
   for (const auto& [k, amount] : increments) {
@@ -941,11 +942,11 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   pairs.reserve(pairs_.pairs.size());
   for (std::size_t k = 0; k < pairs_.pairs.size(); ++k) {
     const Index a = new_slot[pairs_.pairs[k].a], b = new_slot[pairs_.pairs[k].b];
-    if (a < 0 || b < 0 || visibility_[k] >= 1) continue;  // an end drained, or torn
+    if (a < 0 || b < 0 || !pair_alive(static_cast<Index>(k))) continue;  // an end drained, or torn
     pairs.push_back({a, b});
     dw.push_back(pair_dw_[k]);
     hg.push_back(pair_hourglass_[k]);
-    vis.push_back(visibility_[k]);
+    if (!visibility_.empty()) vis.push_back(visibility_[k]);
   }
   pairs_.pairs.swap(pairs);
   pair_dw_.swap(dw);
@@ -974,7 +975,7 @@ std::vector<Index> component_roots(const ReferencePairs& pairs, const std::vecto
     return x;
   };
   for (std::size_t k = 0; k < pairs.pairs.size(); ++k) {
-    if (visibility[k] >= 1) continue;  // torn
+    if (!visibility.empty() && visibility[k] >= 1) continue;  // torn (empty: none is)
     const Index a = find(pairs.pairs[k].a), b = find(pairs.pairs[k].b);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }

@@ -95,7 +95,7 @@ class ElasticSolid : public Extension {
   // --- topology, as the tearing subsystem (fracture/) changes it ---
   // Visibility A of pair k in [0, 1] (paper eq. 1): 0 sees fully, and the kernel reads the
   // lengthened reference distance |X_ji| + A h.
-  Real visibility(Index pair) const { return visibility_[pair]; }
+  Real visibility(Index pair) const { return visibility_.empty() ? 0 : visibility_[pair]; }
   Real pair_support(Index pair) const {  // h of the pair's kernel, metres
     return std::min(support_[pairs_.pairs[pair].a], support_[pairs_.pairs[pair].b]);
   }
@@ -110,7 +110,7 @@ class ElasticSolid : public Extension {
   // list) until a renumbering of the particles compacts the pair arrays (one that removes
   // particles, or that finds more than a sixteenth of the pairs dropped).
   long live_pairs() const { return static_cast<long>(pairs_.pairs.size()) - dead_pairs_; }
-  bool pair_alive(Index pair) const { return visibility_[pair] < 1; }
+  bool pair_alive(Index pair) const { return visibility(pair) < 1; }
   // Pairs stretched past `length` kernel supports (the smaller of their two ends') are
   // reported by overstretched_pairs(), found during update_state's pair sweep (0: off).
   void set_break_length(Real length) { break_length_ = length; }
@@ -221,7 +221,7 @@ class ElasticSolid : public Extension {
   ReferencePairs pairs_;
   std::vector<Real> pair_dw_;  // W'(|X_ji|) / |X_ji| per pair (negative)
   std::vector<Real> pair_hourglass_;  // W(|X_ji|) / |X_ji|^2 per pair
-  std::vector<Real> visibility_;      // A per pair (paper eq. 1); 0 unless something tears
+  std::vector<Real> visibility_;      // A per pair (paper eq. 1); empty (all 0) until something tears
   // Per list entry (the layout of pairs_.pair_ids), what the pair sweeps of its slot read,
   // so they stream through memory instead of looking pairs up by id: for entry k of slot s,
   // pair p to slot t, m_t W_p and V_t W'_p / r (the products those sweeps form), and V_t

@@ -67,6 +67,8 @@ TEST(MemoryUsage, AnElasticSceneWithoutPressureHoldsNoNeighbourLists) {
   const std::size_t n = system->particles().size();
   EXPECT_GE(part(m, "elastic.pairs"), 3 * n * 2 * sizeof(Index));
   EXPECT_GE(part(m, "elastic.state_matrices"), 2 * n * sizeof(Mat3));
+  // Nothing tears there: no visibility is held (every pair sees fully).
+  EXPECT_EQ(part(m, "elastic.visibility"), 0u);
 }
 
 }  // namespace
