@@ -192,8 +192,8 @@ class ElasticSolid : public Extension {
   // The force of pair k per unit of V_a V_b on its first end a, into out.
   [[gnu::always_inline]] void pair_force(Index k, Vec4& out) const;
 #if defined(__AVX2__)
-  template <bool kHourglass>
   // Pairs k0 .. k0 + 3, into out[0 .. 12) (x y z of each).
+  template <bool kHourglass>
   [[gnu::always_inline]] void four_pair_forces(Index k0, Real* out) const;
 #endif
   void compute_kernel_data();
