@@ -351,7 +351,7 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
   std::vector<Index>& candidates = scratch.candidates;
   candidates.clear();
   const ReferencePairs& pairs = e.pairs();
-  std::vector<std::uint32_t>& stamp = scratch.pair_stamp;
+  std::vector<std::uint8_t>& stamp = scratch.pair_stamp;
   if (stamp.size() != pairs.pairs.size()) stamp.assign(pairs.pairs.size(), 0), scratch.stamp = 0;
   if (++scratch.stamp == 0) std::fill(stamp.begin(), stamp.end(), 0), scratch.stamp = 1;
   for (Index i : query) {

@@ -164,8 +164,10 @@ class Tearing : public Extension {
   // Search buffers, one set per thread.
   struct GrowScratch {
     std::vector<Index> query, candidates;
-    std::vector<std::uint32_t> pair_stamp;           // per pair: the last growth that listed it
-    std::uint32_t stamp = 0;
+    // Per pair: the last growth that listed it, counted in bytes (a byte a pair, not four:
+    // 51 bytes a particle less in the 24k tear), so all are cleared every 255 growths.
+    std::vector<std::uint8_t> pair_stamp;
+    std::uint8_t stamp = 0;
   };
   void grow(const System& system, GrowingDisk& d, GrowResult& out, GrowScratch& scratch) const;
 
