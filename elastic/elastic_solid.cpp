@@ -65,7 +65,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   for (std::size_t s = 0; s < n; ++s) kinematics_[s].X << reference[s], 0;
   rotation_.assign(n, Mat3::Identity());
   stress_.assign(n, Mat3::Zero());
-  force_terms_.assign(n, SlotForceTerms{Mat43::Zero(), Mat43::Zero(), 0, 0});
+  force_terms_.assign(n, SlotForceTerms{Mat3::Zero(), Mat3::Zero(), 0, 0});
   damping_power_.assign(n, 0);
   strain_rate_.assign(n, 0);
   for (const auto& e : params_)
@@ -578,29 +578,6 @@ void scatter_rows(const corotated::M3<T>& m, Real* const* out, int count) {
     for (int l = 0; l < count; ++l) out[l][k] = values[l];
   }
 }
-// Lane l of m into the padded columns out[l][0 .. 12) (a Mat43: column c at 4 c, its
-// fourth entry 0).
-template <class T>
-void scatter_padded_columns(const corotated::M3<T>& m, Real* const* out, int count) {
-#if defined(__AVX2__)
-  if constexpr (std::is_same_v<T, lanes::Lanes>) {
-    if (count == 4) {
-      for (int c = 0; c < 3; ++c) {
-        __m256d rows[4];
-        simd::transpose4(m.m[0][c].v, m.m[1][c].v, m.m[2][c].v, _mm256_setzero_pd(), rows);
-        for (int l = 0; l < 4; ++l) _mm256_storeu_pd(out[l] + 4 * c, rows[l]);
-      }
-      return;
-    }
-  }
-#endif
-  alignas(32) Real values[4];
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 4; ++r) {
-      if (r < 3) lanes::store(m.m[r][c], values);
-      for (int l = 0; l < count; ++l) out[l][4 * c + r] = r < 3 ? values[l] : 0;
-    }
-}
 }  // namespace
 
 template <class T>
@@ -614,8 +591,8 @@ void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
   }
   scatter_rows(st.RT, rotation, count);  // R^T by rows: R
   scatter_rows(st.state.stress, stress, count);
-  scatter_padded_columns(st.state.stress_term, Q, count);
-  scatter_padded_columns(st.state.predictor, P, count);
+  scatter_rows(corotated::transposed(st.state.stress_term), Q, count);  // m^T by rows: m, column by column
+  scatter_rows(corotated::transposed(st.state.predictor), P, count);
   alignas(32) Real power[4], rate[4];
   lanes::store(st.state.damping_power, power);
   lanes::store(st.state.strain_rate, rate);
@@ -736,11 +713,12 @@ inline __m256d lane_broadcast(__m256d v, int l) {
     default: return _mm256_permute4x64_pd(v, 0xff);
   }
 }
-// m X = (m_0 X_0 + m_1 X_1) + m_2 X_2 for m's padded columns m[0 .. 12) + n's.
+// m X = (m_0 X_0 + m_1 X_1) + m_2 X_2 for the columns of m (a Mat3's storage, each column
+// read as four lanes: the fourth is not m's) + n's; lanes 0-2 as with padded columns.
 inline __m256d summed_times(const Real* m, const Real* n, __m256d X) {
-  const __m256d c0 = _mm256_add_pd(_mm256_load_pd(m), _mm256_load_pd(n));
-  const __m256d c1 = _mm256_add_pd(_mm256_load_pd(m + 4), _mm256_load_pd(n + 4));
-  const __m256d c2 = _mm256_add_pd(_mm256_load_pd(m + 8), _mm256_load_pd(n + 8));
+  const __m256d c0 = _mm256_add_pd(_mm256_loadu_pd(m), _mm256_loadu_pd(n));
+  const __m256d c1 = _mm256_add_pd(_mm256_loadu_pd(m + 3), _mm256_loadu_pd(n + 3));
+  const __m256d c2 = _mm256_add_pd(_mm256_loadu_pd(m + 6), _mm256_loadu_pd(n + 6));
   const __m256d sum = _mm256_add_pd(_mm256_mul_pd(c0, lane_broadcast(X, 0)), _mm256_mul_pd(c1, lane_broadcast(X, 1)));
   return _mm256_add_pd(sum, _mm256_mul_pd(c2, lane_broadcast(X, 2)));
 }
@@ -766,6 +744,9 @@ inline void ElasticSolid::four_pair_forces(Index k0, Real* out) const {
       __m256d error = summed_times(fa.P.data(), fb.P.data(), X);
       error = _mm256_sub_pd(error, _mm256_mul_pd(_mm256_set1_pd(fa.stiffness + fb.stiffness), x[l]));
       error = _mm256_sub_pd(error, _mm256_mul_pd(_mm256_set1_pd(fa.damping + fb.damping), v));
+      // Lane 3 is not the error's (summed_times): 0 there, as padded columns gave it, so that
+      // error . x sums exactly what it did.
+      error = _mm256_blend_pd(error, _mm256_setzero_pd(), 0x8);
       squares[l] = _mm256_mul_pd(x[l], x[l]);
       products[l] = _mm256_mul_pd(error, x[l]);
     }
@@ -816,14 +797,17 @@ inline void ElasticSolid::pair_force(Index k, Vec4& out) const {
   const SlotKinematics &ka = kinematics_[a], &kb = kinematics_[b];
   const SlotForceTerms &fa = force_terms_[a], &fb = force_terms_[b];
   const Vec4 X = kb.X - ka.X;
-  const Mat43 Q = fa.Q + fb.Q;
+  // Padded with a zero row, so that the sums over four lanes are those of four_pair_forces.
+  Mat43 Q = Mat43::Zero();
+  Q.topRows<3>() = fa.Q + fb.Q;
   out = -pair_dw_[k] * (Q.col(0) * X[0] + Q.col(1) * X[1] + Q.col(2) * X[2]);
   if (!any_hourglass_) return;
   const Vec4 x = kb.x - ka.x;
   const Real length2 = x.squaredNorm();
   if (!(length2 > 0)) return;
   const Vec4 v = kb.v - ka.v;
-  const Mat43 P = fa.P + fb.P;
+  Mat43 P = Mat43::Zero();
+  P.topRows<3>() = fa.P + fb.P;
   const Vec4 error = P.col(0) * X[0] + P.col(1) * X[1] + P.col(2) * X[2] - (fa.stiffness + fb.stiffness) * x -
                      (fa.damping + fb.damping) * v;
   out -= (0.5 * pair_hourglass_[k] * error.dot(x) / length2) * x;

@@ -26,12 +26,15 @@ namespace sph {
 struct SlotKinematics {
   Vec4 X, x, v;  // reference position, and this step's position (metres) and velocity, padded
 };
+// Unpadded (160 bytes, not 208): the force sweep reads each column as four lanes, the
+// fourth being the next column's first entry (or, after P's last, the stiffness), and keeps
+// that lane out of what it sums.
 struct SlotForceTerms {
-  Mat43 Q;  // R sigma L
+  Mat3 Q;  // R sigma L
   // k P, P = R (I + grad u + t_d grad v): the deformation gradient F = R (I + grad u) and,
   // times the damping time, the velocity gradient; the hourglass term predicts x_ji + t_d v_ji
   // with it. k = hourglass E, the slot's spring (Pa).
-  Mat43 P;
+  Mat3 P;
   Real stiffness, damping;  // k and k t_d, from the parameters at each update
 };
 template <class Archive>

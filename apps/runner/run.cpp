@@ -134,8 +134,9 @@ namespace {
 
 // 2: the adaptive step; 3: elastic lists end per slot; 4: elastic slot records; 5: the hash's
 // positions in a scene without neighbour lists; 6: elastic pairs without W (derived); 7: no
-// elastic strain (evaluated on demand); 8: no separate elastic reference positions
-constexpr std::uint32_t kCheckpointVersion = 8;
+// elastic strain (evaluated on demand); 8: no separate elastic reference positions; 9:
+// elastic force terms unpadded
+constexpr std::uint32_t kCheckpointVersion = 9;
 constexpr const char* kCheckpointFile = "checkpoint.bin";
 
 // What run_system keeps between steps besides the system: its outputs so far and its
