@@ -536,9 +536,10 @@ void System::force_pass() {
   }
 }
 
-void System::add_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu,
-                                  Vec3& sum) const {
+Vec3 System::with_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu, Real sum_x,
+                                   Real sum_y, Real sum_z) const {
   const ParticleSet& p = particles_;
+  Vec3 sum(sum_x, sum_y, sum_z);
   const Vec3 &xi = p.position[i], &vi = p.velocity_eval[i];
   const Real scale = sim_scale(), h = smoothing_radius();
   for (int w = 0; w < walls; ++w) {
@@ -549,6 +550,7 @@ void System::add_own_image_forces(Index i, const WallList& near, int walls, Real
     if (mu > 0) term += (mu * viscosity_.laplacian(r)) * (near[w].mirror_velocity(vi) - vi);
     sum += term * (p.mass[i] / p.density[i]);
   }
+  return sum;
 }
 
 Vec3 System::handle_load(std::size_t h) const {

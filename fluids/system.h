@@ -178,10 +178,14 @@ class System {
   void uniform_pressure_corrections();  // (AVX2 builds)
   // p_i / m_i, m_i = tr(M_i) / 3 bounded below.
   static Real corrected_pressure(Real pressure, Real moment_trace);
-  // Adds to `sum` the pressure and viscosity terms, times m_i / rho_i, of particle i's own
-  // mirror images across the `walls` walls near it, in wall order (the vectorised force
-  // passes add them after their lanes; mu: particle i's viscosity).
-  void add_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu, Vec3& sum) const;
+  // The sum (sum_x, sum_y, sum_z) with the pressure and viscosity terms, times m_i / rho_i, of
+  // particle i's own mirror images across the `walls` walls near it added, in wall order (the
+  // vectorised force passes add them after their lanes; mu: particle i's viscosity). The sum
+  // comes in registers: passed as a Vec3 it went through memory for every particle, walls
+  // or not, and reading it back whole stalled store forwarding (half the samples of the
+  // force pass of a solid without pressure).
+  Vec3 with_own_image_forces(Index i, const WallList& near, int walls, Real pressure_i, Real mu, Real sum_x,
+                             Real sum_y, Real sum_z) const;
   // SPH acceleration plus the acceleration limit, gravity and point gravity.
   Vec3 total_acceleration(Index i, Vec3 a_sph) const {  // (inline: once per particle per step)
     // The FLUIDS "speed limit" caps the SPH acceleration, not the velocity.

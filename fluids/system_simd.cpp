@@ -311,9 +311,12 @@ void System::uniform_fluid_forces() {
               _mm256_sub_pd(c[5], _mm256_mul_pd(u, wl.nz)), c[6], c[7], keep, lc);
         }
       }
-      Vec3 sum(lane_sum(ax), lane_sum(ay), lane_sum(az));
-      add_own_image_forces(i, near, walls, pi, mu_i, sum);
-      p.acceleration[i] = fluid_acceleration(i, sum / rhoi, box_walls);
+      // Divided component by component: a Vec3 of the sums went through the stack, and reading
+      // it back whole stalled store forwarding for every particle (with_own_image_forces).
+      const Real sx = lane_sum(ax), sy = lane_sum(ay), sz = lane_sum(az);
+      const Vec3 a_sph = walls > 0 ? Vec3(with_own_image_forces(i, near, walls, pi, mu_i, sx, sy, sz) / rhoi)
+                                   : Vec3(sx / rhoi, sy / rhoi, sz / rhoi);
+      p.acceleration[i] = fluid_acceleration(i, a_sph, box_walls);
     }
   }
 }
