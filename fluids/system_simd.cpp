@@ -57,17 +57,14 @@ struct Quad {
   __m256d live;
   alignas(32) Index tail_j[4];
   void at(const Index* index, std::uint32_t k, std::uint32_t end, Index i) {
+    // The mask by a compare in registers: built in memory lane by lane, as it once was, GCC
+    // merged the full quads into that path, and every quad's mask, stored as four 8-byte
+    // halves and loaded whole, stalled store forwarding (a sixth of the density pass).
+    const std::int64_t left = static_cast<std::int64_t>(end) - k;  // (at least 1)
+    live = _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
     j = index + k;
-    if (k + 4 <= end) {
-      live = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-      return;
-    }
-    alignas(32) std::int64_t mask[4];
-    for (std::uint32_t l = 0; l < 4; ++l) {
-      mask[l] = k + l < end ? -1 : 0;
-      tail_j[l] = k + l < end ? index[k + l] : i;
-    }
-    live = _mm256_castsi256_pd(_mm256_load_si256(reinterpret_cast<const __m256i*>(mask)));
+    if (left >= 4) return;
+    for (std::int64_t l = 0; l < 4; ++l) tail_j[l] = l < left ? index[k + l] : i;
     j = tail_j;
   }
 };
