@@ -310,11 +310,16 @@ corotated::M3<T> packed_matrices(const Mat3* const* matrices, bool transpose) {
   for (int k = 0; k < 9; ++k) at(k) = matrices[0]->data()[k];
   return out;
 }
-template <class T>
-T packed_values(const Real* values) {  // values[l] in lane l (any alignment)
-  alignas(32) Real lane_values[4];
-  for (int l = 0; l < lanes::width(T()); ++l) lane_values[l] = values[l];
-  return lanes::from_lanes<T>(lane_values);
+// The lanes of a T, lane l being value(l), put together in registers: values written to an
+// array and loaded whole, as they once were, stalled store forwarding (the array was
+// written in halves), five times in each group's evaluation.
+template <class T, class Value>
+T lanes_of(Value&& value) {
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, lanes::Lanes>)
+    return lanes::Lanes(_mm256_setr_pd(value(0), value(1), value(2), value(3)));
+#endif
+  return value(0);
 }
 // The entries of m, lane by lane: out[l](r, c).
 template <class T>
@@ -365,20 +370,18 @@ ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const
     }
     out.RT = packed_matrices<T>(fixed, false);
   }
-  Real lambda[W], mu[W], damping_time[W], hourglass_k[W], volume[W];
-  for (int l = 0; l < W; ++l) {
-    const ElasticParams& e = params_of(slot[l]);
-    lambda[l] = e.lame_lambda(), mu[l] = e.lame_mu(), damping_time[l] = e.damping_time;
-    hourglass_k[l] = e.hourglass * e.youngs_modulus;  // read every step: the viewer may change E
-    volume[l] = volume_[slot[l]];
-  }
-  const corotated::Material<T> material{packed_values<T>(lambda), packed_values<T>(mu),
-                                        packed_values<T>(damping_time), packed_values<T>(hourglass_k),
-                                        packed_values<T>(volume)};
+  const ElasticParams* params[W];
+  for (int l = 0; l < W; ++l) params[l] = &params_of(slot[l]);
+  // (The hourglass spring is read every step: the viewer may change E.)
+  auto hourglass_k = [&](int l) { return params[l]->hourglass * params[l]->youngs_modulus; };
+  const corotated::Material<T> material{lanes_of<T>([&](int l) { return params[l]->lame_lambda(); }),
+                                        lanes_of<T>([&](int l) { return params[l]->lame_mu(); }),
+                                        lanes_of<T>([&](int l) { return params[l]->damping_time; }),
+                                        lanes_of<T>(hourglass_k), lanes_of<T>([&](int l) { return volume_[slot[l]]; })};
   corotated::corotated_state(out.RT, packed_columns<T>(Cx_columns), packed_columns<T>(Cv_columns),
                              packed_matrices<T>(correction, false), packed_matrices<T>(projector, false), material,
                              out.state);
-  for (int l = 0; l < W; ++l) out.hourglass_k[l] = hourglass_k[l], out.damping_time[l] = damping_time[l];
+  for (int l = 0; l < W; ++l) out.hourglass_k[l] = hourglass_k(l), out.damping_time[l] = params[l]->damping_time;
   return out;
 }
 
