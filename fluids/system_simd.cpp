@@ -59,7 +59,7 @@ struct Quad {
   void at(const Index* index, std::uint32_t k, std::uint32_t end, Index i) {
     // The mask by a compare in registers: built in memory lane by lane, as it once was, GCC
     // merged the full quads into that path, and every quad's mask, stored as four 8-byte
-    // halves and loaded whole, stalled store forwarding (a sixth of the density pass).
+    // parts and loaded whole, stalled store forwarding (a sixth of the density pass).
     const std::int64_t left = static_cast<std::int64_t>(end) - k;  // (at least 1)
     live = _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
     j = index + k;
