@@ -310,17 +310,6 @@ corotated::M3<T> packed_matrices(const Mat3* const* matrices, bool transpose) {
   for (int k = 0; k < 9; ++k) at(k) = matrices[0]->data()[k];
   return out;
 }
-// The lanes of a T, lane l being value(l), put together in registers: values written to an
-// array and loaded whole, as they once were, stalled store forwarding (the array was
-// written in halves), five times in each group's evaluation.
-template <class T, class Value>
-T lanes_of(Value&& value) {
-#if defined(__AVX2__)
-  if constexpr (std::is_same_v<T, lanes::Lanes>)
-    return lanes::Lanes(_mm256_setr_pd(value(0), value(1), value(2), value(3)));
-#endif
-  return value(0);
-}
 // The entries of m, lane by lane: out[l](r, c).
 template <class T>
 void unpacked_lanes(const corotated::M3<T>& m, Mat3* out) {
@@ -374,10 +363,12 @@ ElasticSolid::GroupState<T> ElasticSolid::evaluate(const SlotGroup& group, const
   for (int l = 0; l < W; ++l) params[l] = &params_of(slot[l]);
   // (The hourglass spring is read every step: the viewer may change E.)
   auto hourglass_k = [&](int l) { return params[l]->hourglass * params[l]->youngs_modulus; };
-  const corotated::Material<T> material{lanes_of<T>([&](int l) { return params[l]->lame_lambda(); }),
-                                        lanes_of<T>([&](int l) { return params[l]->lame_mu(); }),
-                                        lanes_of<T>([&](int l) { return params[l]->damping_time; }),
-                                        lanes_of<T>(hourglass_k), lanes_of<T>([&](int l) { return volume_[slot[l]]; })};
+  // (In registers: lanes::from_values.)
+  const corotated::Material<T> material{lanes::from_values<T>([&](int l) { return params[l]->lame_lambda(); }),
+                                        lanes::from_values<T>([&](int l) { return params[l]->lame_mu(); }),
+                                        lanes::from_values<T>([&](int l) { return params[l]->damping_time; }),
+                                        lanes::from_values<T>(hourglass_k),
+                                        lanes::from_values<T>([&](int l) { return volume_[slot[l]]; })};
   corotated::corotated_state(out.RT, packed_columns<T>(Cx_columns), packed_columns<T>(Cv_columns),
                              packed_matrices<T>(correction, false), packed_matrices<T>(projector, false), material,
                              out.state);
@@ -494,10 +485,10 @@ void ElasticSolid::update_state(System& system) {
         if (break_length_ > 0) overstretched_[group.slot[l]] = st.overstretched[l];
       }
       if (limits) {
-        alignas(32) Real limit[4];
-        for (int l = 0; l < lanes::width(Wide()); ++l)
-          limit[l] = stress_limit_[group.slot[std::min(l, group.count - 1)]];  // (past count: the last slot)
-        const auto over = gershgorin_stress_bound<Wide>(st.state.stress) > lanes::from_lanes<Wide>(limit);
+        // (Lanes past count: the last slot.)
+        const Wide limit =
+            lanes::from_values<Wide>([&](int l) { return stress_limit_[group.slot[std::min(l, group.count - 1)]]; });
+        const auto over = gershgorin_stress_bound<Wide>(st.state.stress) > limit;
         for (int l = 0; l < group.count; ++l) {
           const bool o = lanes::lane(over, l);
           over_limit_[group.slot[l]] = o;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 #if defined(__AVX2__)
 #include <immintrin.h>
 #endif
@@ -71,5 +72,15 @@ inline Lanes from_lanes<Lanes>(const Real* values) {  // values 32-byte aligned
   return Lanes(_mm256_load_pd(values));
 }
 #endif
+
+// The T whose lane l is value(l), put together in registers. (An array filled lane by lane
+// and loaded whole is written by GCC in parts, and the load then stalls store forwarding.)
+template <class T, class Value>
+T from_values(Value&& value) {
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, Lanes>) return Lanes(_mm256_setr_pd(value(0), value(1), value(2), value(3)));
+#endif
+  return value(0);
+}
 
 }  // namespace sph::lanes
