@@ -400,9 +400,9 @@ void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Rea
       std::size_t used = 0;
       SpatialHash::CandidateRows rows;
       for (Index i = begin; i < end; ++i) {
-        const int row_count = hash.candidate_rows_within(positions[i], radius, rows);
-        std::size_t candidates = 0;
-        for (int r = 0; r < row_count; ++r) candidates += rows[r][1] - rows[r][0];
+        int slots = 0;
+        const int row_count = hash.candidate_rows_within(positions[i], radius, rows, &slots);
+        const std::size_t candidates = static_cast<std::size_t>(slots);
         if (stage && used + candidates + 8 > room) {  // + 8: the packs' slack. Outgrown: to the block
           block.index.resize(std::max<std::size_t>(2 * used, used + candidates + 1024));
           std::copy_n(stage, used, block.index.begin());

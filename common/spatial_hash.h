@@ -101,42 +101,47 @@ class SpatialHash {
   // order: at reach 1 the lists built from them are those of candidate_rows. About a quarter
   // of the candidates of 27 cells are left out at radius == cell_size (the corners and edges
   // of the 3x3x3 block beyond the sphere). radius at most 2 cell widths (not checked here).
-  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows) const {
+  // `slots`, where given, receives the rows' lengths summed (counted as they are made: the
+  // caller's sum over `rows`, vectorised, loaded them whole before their stores had reached
+  // the cache, and waited: 8% of a rebuild's samples).
+  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows, int* slots = nullptr) const {
     const auto c = cell_coords(p);
     const Real radius2 = radius * radius;
     const int reach = reach_for(radius);
-    // gap[a][d]: the squared distance along axis a from p to cell k = c[a] + d - kMaxReach
+    // gap_of(a, d): the squared distance along axis a from p to cell k = c[a] + d - kMaxReach
     // (from above to its upper face for k < c[a], from below to its lower face for k >
     // c[a]; so a grid's outer face, which no cell beyond it has, is never measured): 0 for
     // p's own cell, growing away from it, and infinite for a cell past the grid or out of
     // reach (which therefore never passes the tests below).
     constexpr int kSpan = 2 * kMaxReach + 1;
-    std::array<std::array<Real, kSpan>, 3> gap;
-    for (int a = 0; a < 3; ++a)
-      for (int d = 0; d < kSpan; ++d) {
-        const int k = c[a] + d - kMaxReach;
-        Real g = 0;
-        if (d < kMaxReach) g = std::max<Real>(0, p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]));
-        if (d > kMaxReach) g = std::max<Real>(0, lo_[a] + k * cell_width_ - prune_margin_[a] - p[a]);
-        const bool exists = k >= 0 && k < dims_[a] && std::abs(d - kMaxReach) <= reach;
-        gap[a][d] = exists ? g * g : std::numeric_limits<Real>::infinity();
-      }
+    const auto gap_of = [&](int a, int d) {
+      const int k = c[a] + d - kMaxReach;
+      Real g = 0;
+      if (d < kMaxReach) g = std::max<Real>(0, p[a] - (lo_[a] + (k + 1) * cell_width_ + prune_margin_[a]));
+      if (d > kMaxReach) g = std::max<Real>(0, lo_[a] + k * cell_width_ - prune_margin_[a] - p[a]);
+      const bool exists = k >= 0 && k < dims_[a] && std::abs(d - kMaxReach) <= reach;
+      return exists ? g * g : std::numeric_limits<Real>::infinity();
+    };
+    std::array<std::array<Real, kSpan>, 2> gap_yz;  // axes y and z (read one value at a time)
+    for (int a = 1; a < 3; ++a)
+      for (int d = 0; d < kSpan; ++d) gap_yz[a - 1][d] = gap_of(a, d);
     const int z0 = std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, dims_[2] - 1);
     const int y0 = std::max(c[1] - reach, 0), y1 = std::min(c[1] + reach, dims_[1] - 1);
     // Along x the cells kept form one run around c[0] (its own cell has no gap): its ends
     // move in past each cell too far, counted without branches (the loops that walked them
     // in mispredicted: this function took 44% of the 16k dam break's rebuild, now 34%).
+    // The four gaps along x stay in registers: stored to an array and loaded two at a time,
+    // they waited for both stores to reach the cache (12% of a rebuild's samples).
     static_assert(kMaxReach == 2, "the x-ends below test the two cells on each side of c[0]");
+    const Real g0 = gap_of(0, 0), g1 = gap_of(0, 1), g3 = gap_of(0, 3), g4 = gap_of(0, 4);
 #if defined(__AVX2__)
-    const __m256d far_x = _mm256_setr_pd(gap[0][0], gap[0][1], gap[0][3], gap[0][4]);
+    const __m256d far_x = _mm256_setr_pd(g0, g1, g3, g4);
     const __m256d reach2 = _mm256_set1_pd(radius2);
-#else
-    const Real g0 = gap[0][0], g1 = gap[0][1], g3 = gap[0][3], g4 = gap[0][4];
 #endif
-    int count = 0;
+    int count = 0, total = 0;
     for (int z = z0; z <= z1; ++z)
       for (int y = y0; y <= y1; ++y) {
-        const Real yz = gap[1][y - c[1] + kMaxReach] + gap[2][z - c[2] + kMaxReach];
+        const Real yz = gap_yz[0][y - c[1] + kMaxReach] + gap_yz[1][z - c[2] + kMaxReach];
 #if defined(__AVX2__)
         // Lanes 0 and 1: cells c[0] - 2 and - 1 too far; lanes 2 and 3: c[0] + 1 and + 2.
         const int too_far =
@@ -148,8 +153,13 @@ class SpatialHash {
         const int last = c[0] + kMaxReach - !(yz + g4 < radius2) - !(yz + g3 < radius2);
 #endif
         const int row = (z * dims_[1] + y) * dims_[0];
-        if (yz < radius2) rows[count++] = {cell_start_[row + first], cell_start_[row + last + 1]};
+        if (yz < radius2) {
+          const int begin = cell_start_[row + first], end = cell_start_[row + last + 1];
+          rows[count++] = {begin, end};
+          total += end - begin;
+        }
       }
+    if (slots) *slots = total;
     return count;
   }
 

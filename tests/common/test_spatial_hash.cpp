@@ -211,10 +211,10 @@ TEST(SpatialHash, ParticlesOutsideTheDomain) {
 }
 
 // The pruned rows of candidate_rows_within: each is a sub-range of the matching row of
-// candidate_rows, and together they hold every particle within the radius, for points inside
-// and outside the grid. For points spread uniformly inside it, at radius == cell size, they
-// leave out the corners and edges of the 3x3x3 block beyond the sphere:
-// 1 - (7 + 12 pi/4 + 8 pi/6) / 27 = 23.7% of the candidates.
+// candidate_rows (their lengths summed as it reports them), and together they hold every
+// particle within the radius, for points inside and outside the grid. For points spread
+// uniformly inside it, at radius == cell size, they leave out the corners and edges of the
+// 3x3x3 block beyond the sphere: 1 - (7 + 12 pi/4 + 8 pi/6) / 27 = 23.7% of the candidates.
 double pruned_fraction(const std::vector<Vec3>& x, const Vec3& lo, const Vec3& hi, Real cell) {
   SpatialHash hash;
   hash.configure(lo, hi, cell);
@@ -225,8 +225,12 @@ double pruned_fraction(const std::vector<Vec3>& x, const Vec3& lo, const Vec3& h
   std::size_t all_count = 0, pruned_count = 0;
   for (Index i = 0; i < static_cast<Index>(x.size()); i += 7) {
     const int n_all = hash.candidate_rows(x[i], all);
-    const int n_pruned = hash.candidate_rows_within(x[i], cell, pruned);
+    int slots = -1;
+    const int n_pruned = hash.candidate_rows_within(x[i], cell, pruned, &slots);
     EXPECT_LE(n_pruned, n_all);
+    int summed = 0;  // the slots it counted are the rows' lengths
+    for (int r = 0; r < n_pruned; ++r) summed += pruned[r][1] - pruned[r][0];
+    EXPECT_EQ(slots, summed);
     std::vector<Index> kept;
     for (int r = 0, a = 0; r < n_pruned; ++r) {
       while (a < n_all && all[a][1] <= pruned[r][0]) ++a;  // the row of candidate_rows that holds it
