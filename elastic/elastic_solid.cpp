@@ -201,7 +201,6 @@ void ElasticSolid::gather_pairs(Index s, const std::vector<SlotKinematics>& kin,
   Vec4 cx0 = Vec4::Zero(), cx1 = Vec4::Zero(), cx2 = Vec4::Zero();
   Vec4 cv0 = Vec4::Zero(), cv1 = Vec4::Zero(), cv2 = Vec4::Zero();
   sums.overstretched = false;
-  Real longest2 = 0;  // kCommonLimit: the longest pair's squared length
   for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
     const Index t = pairs_.other_slot[k];
     const SlotKinematics& other = kin[t];
@@ -209,9 +208,7 @@ void ElasticSolid::gather_pairs(Index s, const std::vector<SlotKinematics>& kin,
     const Vec4 xm = entry_weight_[k] * (other.x - xi);
     const Real c = entry_gradient_[k];
     const Vec4 xc = c * (other.x - xi), vc = c * (other.v - vi);
-    if constexpr (kCheck == BreakCheck::kCommonLimit) {
-      longest2 = std::max(longest2, (other.x - xi).squaredNorm());
-    } else if constexpr (kCheck == BreakCheck::kPerPair) {
+    if constexpr (kCheck == BreakCheck::kPerPair) {
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
       if ((other.x - xi).squaredNorm() > limit * limit) sums.overstretched = true;
     }
@@ -219,22 +216,52 @@ void ElasticSolid::gather_pairs(Index s, const std::vector<SlotKinematics>& kin,
     cx0 += X[0] * xc, cx1 += X[1] * xc, cx2 += X[2] * xc;
     cv0 += X[0] * vc, cv1 += X[1] * vc, cv2 += X[2] * vc;
   }
-  if constexpr (kCheck == BreakCheck::kCommonLimit) {
-    const Real limit = break_length_ * common_support_;
-    sums.overstretched = longest2 > limit * limit;
-  }
   sums.A[0] = a0, sums.A[1] = a1, sums.A[2] = a2;
   sums.Cx[0] = cx0, sums.Cx[1] = cx1, sums.Cx[2] = cx2;
   sums.Cv[0] = cv0, sums.Cv[1] = cv1, sums.Cv[2] = cv2;
 }
 
+// The check against one limit runs after the sweep, in a loop of its own: in the sweep,
+// whose nine sums hold nine of the sixteen vector registers, the check's running maximum
+// went to the stack, each pair waited for the last one's store to come back, and GCC built
+// the sums in a stack copy (the sweep 30% slower than without the check). After it, the
+// partners' positions are still in cache.
 void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
-  if (!(break_length_ > 0))
-    gather_pairs<BreakCheck::kNone>(s, kin, sums);
-  else if (common_support_ > 0)
-    gather_pairs<BreakCheck::kCommonLimit>(s, kin, sums);
-  else
+  if (break_length_ > 0 && !(common_support_ > 0)) {
     gather_pairs<BreakCheck::kPerPair>(s, kin, sums);
+    return;
+  }
+  gather_pairs<BreakCheck::kNone>(s, kin, sums);
+  if (break_length_ > 0) sums.overstretched = any_pair_longer(s, kin, break_length_ * common_support_);
+}
+
+// Per axis, the largest squared separation (one multiply and one max a pair, where each
+// pair's squared length would ask for a horizontal sum): every pair's squared length is at
+// most the three summed, and only where that bound comes near the limit (or is NaN) are the
+// pairs measured one by one. A pair reaches 2.5 supports (Tearing::kBreakLength) only near a
+// break, while the bound stays under 3 supports squared for the undeformed lists.
+bool ElasticSolid::any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit) const {
+  const Vec4& xi = kin[s].x;
+  const Real limit2 = limit * limit;
+  // (Two running maxima, pairs taken two at a time: one waited on each max before it.)
+  Vec4 even = Vec4::Zero(), odd = Vec4::Zero();
+  const auto squares = [&](std::uint32_t k) {
+    const Vec4 d = kin[pairs_.other_slot[k]].x - xi;
+    return Vec4(d.cwiseProduct(d));
+  };
+  std::uint32_t k = pairs_.offset[s];
+  const std::uint32_t end = pairs_.end[s];
+  for (; k + 1 < end; k += 2) {
+    even = even.cwiseMax(squares(k));
+    odd = odd.cwiseMax(squares(k + 1));
+  }
+  if (k < end) even = even.cwiseMax(squares(k));
+  const Vec4 bound = even.cwiseMax(odd);
+  if ((bound[0] + bound[1]) + bound[2] <= limit2 * (1 - 1e-12)) return false;
+  Real longest2 = 0;  // the longest pair's squared length (a NaN length is passed over)
+  for (std::uint32_t j = pairs_.offset[s]; j < end; ++j)
+    longest2 = std::max(longest2, (kin[pairs_.other_slot[j]].x - xi).squaredNorm());
+  return longest2 > limit2;
 }
 
 void ElasticSolid::find_common_support() {

@@ -157,11 +157,13 @@ class ElasticSolid : public Extension {
     bool overstretched = false;  // a pair longer than the break length
   };
   void gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
-  // How gather checks pair lengths: not at all (no break length), against one limit (every
-  // slot has the same support: the longest pair decides), or pair by pair.
-  enum class BreakCheck { kNone, kCommonLimit, kPerPair };
+  // How gather checks pair lengths: not at all (no break length), against one limit after
+  // the sweep (every slot has the same support: any_pair_longer), or pair by pair in it.
+  enum class BreakCheck { kNone, kPerPair };
   template <BreakCheck kCheck>
   void gather_pairs(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
+  // Whether a pair of slot s is longer than `limit` (metres) at the positions of `kin`.
+  bool any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit) const;
   void find_common_support();  // common_support_ from support_
   // common_volume_ from volume_, and where there is one, first_forward_ of every slot.
   void find_common_volume();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <numbers>
 
 #include "common/kernels.h"
 #include "fracture_helpers.h"
@@ -118,6 +119,34 @@ TEST(Visibility, EachPairIsDroppedBeyondTwoAndAHalfOfItsOwnSupport) {
       EXPECT_EQ(e.live_pairs(), stretch < 2.5 ? 2 : 1) << "pair " << which << " at " << stretch << " h";
       EXPECT_EQ(e.pair_alive(which), stretch < 2.5);
     }
+}
+
+// A block (spacing s, supports h = 2 s: pairs up to the diagonal sqrt(3) s) turned 45 degrees
+// about z and stretched by f. The sweep's quick bound on a slot's longest pair (the largest
+// squared separation on each axis, summed) is then 5 f^2 s^2 against the longest pair's
+// 3 f^2 s^2: at f = 1.5 both stay under 2.5 h; at 2.6 the bound passes it, the pairs are
+// measured one by one and none passes; at 3 the diagonals pass. Exactly the pairs longer
+// than 2.5 supports, counted one by one here, are dropped.
+TEST(Visibility, ExactlyThePairsLongerThanTwoAndAHalfSupportsAreDropped) {
+  for (const Real f : {1.5, 2.6, 3.0}) {
+    auto system = make_system(tearable_block(4, 4, 4));
+    ElasticSolid& e = elastic_of(*system);
+    ParticleSet& p = system->particles();
+    const Mat3 stretch = f * Eigen::AngleAxis<Real>(std::numbers::pi / 4, Vec3::UnitZ()).toRotationMatrix();
+    for (Vec3& x : p.position) x = stretch * x;
+    long longer = 0;
+    for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+      const ElasticPair& pair = e.pairs().pairs[k];
+      const Real length = (p.position[e.particle(pair.a)] - p.position[e.particle(pair.b)]).norm();
+      longer += length > 2.5 * e.pair_support(static_cast<Index>(k));
+    }
+    const long pairs = static_cast<long>(e.pairs().pairs.size());
+    system->step();
+    EXPECT_EQ(e.broken_pairs(), longer) << "stretched " << f << " times";
+    EXPECT_EQ(e.live_pairs(), pairs - longer);
+    if (f < 2.8) EXPECT_EQ(longer, 0);
+    else EXPECT_GT(longer, 0);
+  }
 }
 
 TEST(Visibility, ForcesStayAntisymmetricWithPartlyOccludedPairs) {
