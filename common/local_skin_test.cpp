@@ -272,8 +272,9 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
   // layer; summed over the axes, the largest of the three for each gives a bound over every
   // cell within two of a. Where it is under the skin, none of a's pairs within two cells
   // can have come within radius (LocalSkinTest::cells_clear); the other cells are
-  // suspects. Each of the six coordinates is one thread's work.
-  const bool in_threads = count > 16384 && work_.size() >= 2 * static_cast<std::size_t>(omp_get_max_threads());
+  // suspects. Each of the six coordinates is one thread's work, from 1024 cells on (the 24k
+  // tear's 2,860 cells: 0.071 ms in one thread, the hash phase 0.02 ms less in two).
+  const bool in_threads = count > 1024 && work_.size() >= 2 * static_cast<std::size_t>(omp_get_max_threads());
 #pragma omp parallel for schedule(static) if (in_threads)
   for (int k = 0; k < 6; ++k) {
     const int t = omp_get_thread_num();
