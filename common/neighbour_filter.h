@@ -72,11 +72,13 @@ inline std::size_t left_pack(__m128i j4, __m256d d2, int mask, Index* index, Rea
 // that is at most the candidates already read. So a row written at or before its
 // candidates' start never reaches the next row's candidates' start (see NeighbourList).
 // d2 = ((dx^2 + dy^2) + dz^2) as Eigen's squaredNorm() sums it: a pair is kept exactly
-// when (x_i - x_j).squaredNorm() < radius2. No distance is kept: the passes that read the
-// rows measure each pair again from the positions they load anyway (one load of 8 bytes
-// per slot less, and the list a third of its size).
+// when (x_i - x_j).squaredNorm() < radius2. The list keeps no distance: the passes that
+// read the rows measure each pair again from the positions they load anyway (one load of 8
+// bytes per slot less, and the list a third of its size). Given `d2s` (room for m + 3),
+// the kept pairs' d2 go there too, in the same order, for a pass that sums the row right
+// after (the density pass).
 inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, const Index* cj, std::uint32_t m,
-                              Real radius2, Index* index) {
+                              Real radius2, Index* index, Real* d2s = nullptr) {
   std::size_t count = 0;
   std::uint32_t k = 0;
 #if defined(__AVX2__)
@@ -96,7 +98,7 @@ inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, con
     const __m256d d2 =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
     const int mask = _mm256_movemask_pd(_mm256_cmp_pd(d2, vr2, _CMP_LT_OQ));
-    count = left_pack_indices(j4, mask, index, count);
+    count = d2s ? left_pack(j4, d2, mask, index, d2s, count) : left_pack_indices(j4, mask, index, count);
   }
 #endif
   for (; k < m; ++k) {
@@ -104,6 +106,7 @@ inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, con
     const Real dx = xi - packed[4 * j], dy = yi - packed[4 * j + 1], dz = zi - packed[4 * j + 2];
     const Real d2 = dx * dx + dy * dy + dz * dz;
     index[count] = j;
+    if (d2s) d2s[count] = d2;
     count += static_cast<std::size_t>(d2 < radius2);
   }
   return count;
@@ -114,12 +117,12 @@ inline std::size_t filter_row(const Real* packed, Real xi, Real yi, Real zi, con
 // first row, at its candidates' start); returns where the next row of the chunk goes.
 // packed: as for filter_row, with particle i's own position at 4i.
 inline std::uint32_t filter_row_into(const NeighbourList& candidates, const Real* packed, Real radius2, Index i,
-                                     std::uint32_t cursor, NeighbourList& out) {
+                                     std::uint32_t cursor, NeighbourList& out, Real* d2s = nullptr) {
   const std::uint32_t first = candidates.offset[i];
   out.offset[i] = cursor;
   const std::size_t count = filter_row(packed, packed[4 * i], packed[4 * i + 1], packed[4 * i + 2],
                                        candidates.index.data() + first, candidates.offset[i + 1] - first, radius2,
-                                       out.index.data() + cursor);
+                                       out.index.data() + cursor, d2s);
   out.row_end[i] = cursor + static_cast<std::uint32_t>(count);
   return out.row_end[i];
 }
@@ -192,6 +195,30 @@ inline std::pair<Index, Index> for_each_row_particles(bool filter, const Neighbo
   return {std::min<Index>(n, first * kChunk), std::min<Index>(n, last * kChunk)};
 }
 
+// for_each_row (below) with body(i, d2): where the row was filtered just now and `d2s` (this
+// thread's buffer of `room` entries) holds its candidates and three more, d2 points to its
+// pairs' squared distances, in the row's order, as filter_row measured them; else nullptr.
+template <class Body>
+void for_each_measured_row(bool filter, const NeighbourList& candidates, const Real* packed, Real radius2, Index n,
+                           NeighbourList& out, const ThreadShares* shares, Real* d2s, std::uint32_t room,
+                           Body&& body) {
+  constexpr Index kChunk = NeighbourList::kFilterChunk;
+  const auto [first, last] = for_each_row_chunks(filter, candidates, n, out, shares);
+  for (Index chunk = first; chunk < last; ++chunk) {
+    const Index end = std::min<Index>(n, (chunk + 1) * kChunk);
+    std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
+    for (Index i = chunk * kChunk; i < end; ++i) {
+      Real* d2 = nullptr;
+      if (filter) {
+        if (d2s && candidates.offset[i + 1] - candidates.offset[i] + 3 <= room) d2 = d2s;
+        cursor = filter_row_into(candidates, packed, radius2, i, cursor, out, d2);
+      }
+      body(i, static_cast<const Real*>(d2));
+    }
+  }
+#pragma omp barrier
+}
+
 // Inside an OpenMP parallel region: body(i) for every particle i < n, chunk by chunk
 // (kFilterChunk particles; each thread takes a run of them: from `shares` where given,
 // else balanced by the rows' entries, balanced_share_start), with row i of `out` first
@@ -200,17 +227,8 @@ inline std::pair<Index, Index> for_each_row_particles(bool filter, const Neighbo
 template <class Body>
 void for_each_row(bool filter, const NeighbourList& candidates, const Real* packed, Real radius2, Index n,
                   NeighbourList& out, const ThreadShares* shares, Body&& body) {
-  constexpr Index kChunk = NeighbourList::kFilterChunk;
-  const auto [first, last] = for_each_row_chunks(filter, candidates, n, out, shares);
-  for (Index chunk = first; chunk < last; ++chunk) {
-    const Index end = std::min<Index>(n, (chunk + 1) * kChunk);
-    std::uint32_t cursor = filter ? candidates.offset[chunk * kChunk] : 0;
-    for (Index i = chunk * kChunk; i < end; ++i) {
-      if (filter) cursor = filter_row_into(candidates, packed, radius2, i, cursor, out);
-      body(i);
-    }
-  }
-#pragma omp barrier
+  for_each_measured_row(filter, candidates, packed, radius2, n, out, shares, nullptr, 0,
+                        [&](Index i, const Real*) { body(i); });
 }
 
 }  // namespace sph::neighbour_filter

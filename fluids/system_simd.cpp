@@ -68,6 +68,9 @@ struct Quad {
     j = tail_j;
   }
 };
+// The squared distances a row just filtered may bring to the density pass (its thread's
+// buffer: a row of more candidates is measured again from the positions).
+constexpr std::uint32_t kMeasuredRow = 512;
 }  // namespace
 
 // Whether particle i (pressure pi) and every neighbour of its row [begin, end) have zero
@@ -109,15 +112,30 @@ void System::uniform_fluid_density() {
   static_assert(sizeof(DensityInput) == 4 * sizeof(Real), "filter_row reads x, y, z of particle j at 4j");
   const Real* packed = reinterpret_cast<const Real*>(in);
   const neighbour_filter::ThreadShares* shares = this_step_shares();
+  std::atomic<bool> mixed_masses{false};  // some particle's mass is not particle 0's
 #pragma omp parallel
   {
     {
       const auto [first, last] = neighbour_filter::for_each_row_particles(filter, candidates, n, neighbours_, shares);
-      for (Index i = first; i < last; ++i) in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+      bool mixed = false;
+      for (Index i = first; i < last; ++i) {
+        in[i] = {p.position[i].x(), p.position[i].y(), p.position[i].z(), p.mass[i]};
+        mixed = mixed || p.mass[i] != p.mass[0];
+      }
+      if (mixed) mixed_masses.store(true, std::memory_order_relaxed);
     }
 #pragma omp barrier
+    // A row just filtered comes with its pairs' squared distances, as the filter measured
+    // them (the same operations as below, so the same bits), in this thread's buffer. A row
+    // with no wall near whose neighbours all weigh m_i (number density, or one mass for
+    // every particle) is summed from them alone: no neighbour's position or mass is loaded
+    // and measured again.
+    const bool one_mass = number_density || !mixed_masses.load(std::memory_order_relaxed);
+    alignas(32) Real measured[kMeasuredRow] = {};
     // Each particle writes only its own slots.
-    neighbour_filter::for_each_row(filter, candidates, packed, radius2, n, neighbours_, shares, [&](Index i) {
+    neighbour_filter::for_each_measured_row(
+        filter, candidates, packed, radius2, n, neighbours_, shares, one_mass ? measured : nullptr, kMeasuredRow,
+        [&](Index i, const Real* d2) {
       const Vec3& xi = p.position[i];
       WallList near;
       const int walls = walls_near(i, near);
@@ -136,8 +154,17 @@ void System::uniform_fluid_density() {
         acc = _mm256_add_pd(acc, _mm256_and_pd(_mm256_mul_pd(m, w), _mm256_and_pd(keep, _mm256_cmp_pd(r2, vh2, _CMP_LT_OQ))));
       };
       const std::uint32_t end = ends[i];
+      if (d2 && walls == 0) {
+        const std::uint32_t count = end - offset[i];
+        for (std::uint32_t k = 0; k < count; k += 4) {
+          const std::int64_t left = static_cast<std::int64_t>(count) - k;  // (the lanes past the row: masked off)
+          const __m256d live =
+              _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
+          add(_mm256_mul_pd(_mm256_mul_pd(_mm256_loadu_pd(d2 + k), vscale), vscale), mass_i, live);
+        }
+      }
       Quad q;
-      for (std::uint32_t k = offset[i]; k < end; k += 4) {
+      for (std::uint32_t k = d2 && walls == 0 ? end : offset[i]; k < end; k += 4) {
         q.at(index, k, end, i);
         __m256d c[4];  // x, y, z, m of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
