@@ -829,6 +829,44 @@ TEST(SkinNeighbourLists, FilterSameWithOneAndTwoThreadsAndKeepsCandidateOrder) {
   EXPECT_GT(lists[0].entries(), 20000u);
 }
 
+// Given a buffer, filter_row also hands on each kept pair's squared distance, in the row's
+// order: exactly (x_i - x_j).squaredNorm(), bit for bit (the density pass sums a row from
+// them instead of measuring its neighbours again), and the same row as without the buffer.
+// Rows of every length mod 4 go through both the vector groups and the scalar tail.
+TEST(SkinNeighbourLists, FilterHandsOnTheKeptPairsSquaredDistances) {
+  const Real radius = 0.1;
+  const auto x = random_points(2000, Vec3::Zero(), Vec3::Ones(), 27);
+  SkinSetup s(Vec3::Zero(), Vec3::Ones(), radius, 0.02);
+  s.rebuild(x);
+  const NeighbourList& c = s.lists.candidates();
+  const Index n = static_cast<Index>(x.size());
+  std::vector<Real> storage(4 * static_cast<std::size_t>(n) + 4);
+  Real* packed = storage.data();
+  packed += (4 - (reinterpret_cast<std::uintptr_t>(packed) / sizeof(Real)) % 4) % 4;  // 32-byte aligned
+  for (Index j = 0; j < n; ++j) packed[4 * j] = x[j].x(), packed[4 * j + 1] = x[j].y(), packed[4 * j + 2] = x[j].z();
+  std::array<int, 4> tails{};  // rows seen of each length mod 4
+  std::size_t kept_pairs = 0;
+  for (Index i = 0; i < n; ++i) {
+    const std::uint32_t m = c.offset[i + 1] - c.offset[i];
+    std::vector<Index> plain(m + 4), with(m + 4);
+    std::vector<Real> d2(m + 3, -1);
+    const std::size_t count = neighbour_filter::filter_row(packed, x[i].x(), x[i].y(), x[i].z(),
+                                                           c.index.data() + c.offset[i], m, radius * radius, plain.data());
+    ASSERT_EQ(neighbour_filter::filter_row(packed, x[i].x(), x[i].y(), x[i].z(), c.index.data() + c.offset[i], m,
+                                           radius * radius, with.data(), d2.data()),
+              count);
+    for (std::size_t k = 0; k < count; ++k) {
+      ASSERT_EQ(with[k], plain[k]);
+      ASSERT_EQ(d2[k], (x[i] - x[with[k]]).squaredNorm()) << "particle " << i << ", pair " << k;
+      ASSERT_LT(d2[k], radius * radius);
+    }
+    ++tails[m % 4];
+    kept_pairs += count;
+  }
+  for (int t = 0; t < 4; ++t) EXPECT_GT(tails[t], 0) << "no row of length " << t << " mod 4";
+  EXPECT_GT(kept_pairs, 10000u);
+}
+
 TEST(SkinNeighbourLists, FilterRejectsMismatchedInput) {
   const auto x = random_points(100, Vec3::Zero(), Vec3::Ones(), 26);
   SkinSetup s(Vec3::Zero(), Vec3::Ones(), 0.1, 0.02);
