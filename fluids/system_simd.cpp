@@ -126,15 +126,15 @@ void System::uniform_fluid_density() {
     }
 #pragma omp barrier
     // A row just filtered comes with its pairs' squared distances, as the filter measured
-    // them (the same operations as below, so the same bits), in this thread's buffer. A row
-    // with no wall near whose neighbours all weigh m_i (number density, or one mass for
-    // every particle) is summed from them alone: no neighbour's position or mass is loaded
-    // and measured again.
+    // them (the same operations as below, so the same bits), in this thread's buffer, and
+    // they are not measured again. A row with no wall near whose neighbours all weigh m_i
+    // (number density, or one mass for every particle) is summed from them alone, without
+    // loading its neighbours at all.
     const bool one_mass = number_density || !mixed_masses.load(std::memory_order_relaxed);
     alignas(32) Real measured[kMeasuredRow] = {};
     // Each particle writes only its own slots.
     neighbour_filter::for_each_measured_row(
-        filter, candidates, packed, radius2, n, neighbours_, shares, one_mass ? measured : nullptr, kMeasuredRow,
+        filter, candidates, packed, radius2, n, neighbours_, shares, measured, kMeasuredRow,
         [&](Index i, const Real* d2) {
       const Vec3& xi = p.position[i];
       WallList near;
@@ -154,7 +154,8 @@ void System::uniform_fluid_density() {
         acc = _mm256_add_pd(acc, _mm256_and_pd(_mm256_mul_pd(m, w), _mm256_and_pd(keep, _mm256_cmp_pd(r2, vh2, _CMP_LT_OQ))));
       };
       const std::uint32_t end = ends[i];
-      if (d2 && walls == 0) {
+      const bool from_distances_alone = d2 && walls == 0 && one_mass;
+      if (from_distances_alone) {
         const std::uint32_t count = end - offset[i];
         for (std::uint32_t k = 0; k < count; k += 4) {
           const std::int64_t left = static_cast<std::int64_t>(count) - k;  // (the lanes past the row: masked off)
@@ -164,16 +165,22 @@ void System::uniform_fluid_density() {
         }
       }
       Quad q;
-      for (std::uint32_t k = d2 && walls == 0 ? end : offset[i]; k < end; k += 4) {
+      for (std::uint32_t k = from_distances_alone ? end : offset[i]; k < end; k += 4) {
         q.at(index, k, end, i);
         __m256d c[4];  // x, y, z, m of the four
         transpose4(_mm256_load_pd(&in[q.j[0]].x), _mm256_load_pd(&in[q.j[1]].x), _mm256_load_pd(&in[q.j[2]].x),
                    _mm256_load_pd(&in[q.j[3]].x), c);
         if (number_density) c[3] = mass_i;  // each neighbour weighs m_i
-        // |x_i - x_j|^2 in scene units, as squaredNorm() sums it, then scaled to metres (as
-        // the scalar pass and the images below).
-        const __m256d dx = _mm256_sub_pd(vxi, c[0]), dy = _mm256_sub_pd(vyi, c[1]), dz = _mm256_sub_pd(vzi, c[2]);
-        const __m256d s2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+        // |x_i - x_j|^2 in scene units, as squaredNorm() sums it (or as the filter measured it,
+        // the same bits: a row with walls near still needs the positions for the images),
+        // then scaled to metres (as the scalar pass and the images below).
+        __m256d s2;
+        if (d2) {
+          s2 = _mm256_loadu_pd(d2 + (k - offset[i]));
+        } else {
+          const __m256d dx = _mm256_sub_pd(vxi, c[0]), dy = _mm256_sub_pd(vyi, c[1]), dz = _mm256_sub_pd(vzi, c[2]);
+          s2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+        }
         add(_mm256_mul_pd(_mm256_mul_pd(s2, vscale), vscale), c[3], q.live);
         for (int w = 0; w < walls; ++w) {
           const WallLanes& wl = wall_lanes[w];
