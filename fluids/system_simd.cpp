@@ -50,6 +50,13 @@ struct NearWalls {
     }
   }
 };
+// The first `left` of four lanes set (all four from 4 on), by a compare in registers: built
+// in memory lane by lane, as it once was, GCC merged the full quads into that path, and every
+// quad's mask, stored as four 8-byte parts and loaded whole, stalled store forwarding (a
+// sixth of the density pass).
+inline __m256d first_lanes(std::int64_t left) {
+  return _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
+}
 // Four neighbours: entries k .. k + 3 of the list, or, for a row's last 1 to 3, copies
 // padded with particle i itself; `live` masks the lanes that are entries.
 struct Quad {
@@ -57,11 +64,8 @@ struct Quad {
   __m256d live;
   alignas(32) Index tail_j[4];
   void at(const Index* index, std::uint32_t k, std::uint32_t end, Index i) {
-    // The mask by a compare in registers: built in memory lane by lane, as it once was, GCC
-    // merged the full quads into that path, and every quad's mask, stored as four 8-byte
-    // parts and loaded whole, stalled store forwarding (a sixth of the density pass).
     const std::int64_t left = static_cast<std::int64_t>(end) - k;  // (at least 1)
-    live = _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
+    live = first_lanes(left);
     j = index + k;
     if (left >= 4) return;
     for (std::int64_t l = 0; l < 4; ++l) tail_j[l] = l < left ? index[k + l] : i;
@@ -158,9 +162,8 @@ void System::uniform_fluid_density() {
       if (from_distances_alone) {
         const std::uint32_t count = end - offset[i];
         for (std::uint32_t k = 0; k < count; k += 4) {
-          const std::int64_t left = static_cast<std::int64_t>(count) - k;  // (the lanes past the row: masked off)
-          const __m256d live =
-              _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
+          // (The lanes past the row: masked off.)
+          const __m256d live = first_lanes(static_cast<std::int64_t>(count) - k);
           add(_mm256_mul_pd(_mm256_mul_pd(_mm256_loadu_pd(d2 + k), vscale), vscale), mass_i, live);
         }
       }
