@@ -75,6 +75,7 @@ ElasticSolid::ElasticSolid(const System& system, std::vector<std::optional<Elast
   refresh_all_entries();
   compute_corrections();
   overstretched_.assign(n, 0);
+  forget_break_bounds();
   reference_pair_count_.resize(n);
   for (std::size_t s = 0; s < n; ++s) reference_pair_count_[s] = static_cast<std::uint16_t>(pair_count(static_cast<Index>(s)));
   // Each material's explicit limit at the finest spacing among its particles: their body's
@@ -147,6 +148,7 @@ void ElasticSolid::load_state(StateReader& in) {
   find_common_support();
   find_common_volume();
   refresh_all_entries();
+  forget_break_bounds();
 }
 
 // L_i = (sum_j V_j grad_i W_ij X_ji^T)^-1 (NOTES.md; our addition to Becker), a
@@ -221,18 +223,17 @@ void ElasticSolid::gather_pairs(Index s, const std::vector<SlotKinematics>& kin,
   sums.Cv[0] = cv0, sums.Cv[1] = cv1, sums.Cv[2] = cv2;
 }
 
-// The check against one limit runs after the sweep, in a loop of its own: in the sweep,
+// The check against one limit runs outside the sweep (update_state: overstretched_now, on
+// the group's slots just swept, whose partners' positions are still in cache): in the sweep,
 // whose nine sums hold nine of the sixteen vector registers, the check's running maximum
 // went to the stack, each pair waited for the last one's store to come back, and GCC built
-// the sums in a stack copy (the sweep 30% slower than without the check). After it, the
-// partners' positions are still in cache.
+// the sums in a stack copy (the sweep 30% slower than without the check).
 void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const {
   if (break_length_ > 0 && !(common_support_ > 0)) {
     gather_pairs<BreakCheck::kPerPair>(s, kin, sums);
     return;
   }
   gather_pairs<BreakCheck::kNone>(s, kin, sums);
-  if (break_length_ > 0) sums.overstretched = any_pair_longer(s, kin, break_length_ * common_support_);
 }
 
 // Per axis, the largest squared separation (one multiply and one max a pair, where each
@@ -240,7 +241,7 @@ void ElasticSolid::gather(Index s, const std::vector<SlotKinematics>& kin, PairS
 // most the three summed, and only where that bound comes near the limit (or is NaN) are the
 // pairs measured one by one. A pair reaches 2.5 supports (Tearing::kBreakLength) only near a
 // break, while the bound stays under 3 supports squared for the undeformed lists.
-bool ElasticSolid::any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit) const {
+bool ElasticSolid::any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit, Real* bound_out) const {
   const Vec4& xi = kin[s].x;
   const Real limit2 = limit * limit;
   // (Two running maxima, pairs taken two at a time: one waited on each max before it.)
@@ -257,11 +258,36 @@ bool ElasticSolid::any_pair_longer(Index s, const std::vector<SlotKinematics>& k
   }
   if (k < end) even = even.cwiseMax(squares(k));
   const Vec4 bound = even.cwiseMax(odd);
-  if ((bound[0] + bound[1]) + bound[2] <= limit2 * (1 - 1e-12)) return false;
+  const Real bound2 = (bound[0] + bound[1]) + bound[2];
+  if (bound_out) *bound_out = bound2;
+  if (bound2 <= limit2 * (1 - 1e-12)) return false;
   Real longest2 = 0;  // the longest pair's squared length (a NaN length is passed over)
   for (std::uint32_t j = pairs_.offset[s]; j < end; ++j)
     longest2 = std::max(longest2, (kin[pairs_.other_slot[j]].x - xi).squaredNorm());
   return longest2 > limit2;
+}
+
+// Each pair's length changes by at most twice the largest move of any slot in each step,
+// |x_ji(t)| <= |x_ji(t0)| + |d_j| + |d_i|, so a slot whose pairs were all well short of the
+// break length need not be measured again until the slots have travelled half the shortfall
+// (the measurement, any_pair_longer, took 0.1 ms a step in the 24k tear). The flags are those
+// that measuring every slot every step gives.
+bool ElasticSolid::overstretched_now(Index s, Real travel) {
+  if (travel <= break_deadline_[s]) return false;  // (never where travel is not finite)
+  const Real limit = break_length_ * common_support_;
+  Real bound2 = std::numeric_limits<Real>::infinity();
+  const bool over = any_pair_longer(s, kinematics_, limit, &bound2);
+  // (1e-9 of the limit for the rounding of the bound; 1e-15 of the travel for the sums'.)
+  const Real shortfall = limit * (1 - 1e-9) - std::sqrt(bound2);
+  break_deadline_[s] = shortfall > 0 && std::isfinite(travel) ? travel + 0.5 * shortfall - 1e-15 * travel
+                                                              : -std::numeric_limits<Real>::infinity();
+  return over;
+}
+
+void ElasticSolid::forget_break_bounds() {
+  travel_ = 0;
+  break_deadline_.assign(break_length_ > 0 && common_support_ > 0 ? particle_.size() : 0,
+                         -std::numeric_limits<Real>::infinity());
 }
 
 void ElasticSolid::find_common_support() {
@@ -480,11 +506,17 @@ void ElasticSolid::set_stress_limits(std::vector<Real> limits) {
   over_limit_count_ = 0;
 }
 
+namespace {
+// travel_ after a step whose largest move of a slot is sqrt(moved2), rounded up so that the
+// sum bounds the exact one (1e-12 for the move's rounding, 1e-15 for the sum's).
+Real travel_after(Real travel, Real moved2) { return (travel + std::sqrt(moved2) * (1 + 1e-12)) * (1 + 1e-15); }
+}  // namespace
+
 void ElasticSolid::update_state(System& system) {
   const ParticleSet& p = system.particles();
   const Real scale = system.sim_scale();
   const Index n = static_cast<Index>(particle_.size());
-  long fallbacks = 0, over_limit = 0;
+  long fallbacks = 0, over_limit = 0, measured = 0;
   const bool limits = !stress_limit_.empty();
   // Static: every step a thread evaluates the same slots, so the ~400 bytes of state each
   // slot writes stay in that core's cache instead of moving between cores (slots cost about
@@ -492,24 +524,40 @@ void ElasticSolid::update_state(System& system) {
   // consecutive slots at a time (kLanes) share one pass of the state update. One team for
   // both loops (a team costs more to wake than a barrier to pass).
   const Index groups = (n + kLanes - 1) / kLanes;
+  // The break check against one limit (overstretched_now), with the largest move of a slot.
+  const bool common_break = break_length_ > 0 && common_support_ > 0;
+  if (common_break && break_deadline_.size() != static_cast<std::size_t>(n)) forget_break_bounds();
+  Real moved2 = 0;
 #pragma omp parallel
   {
     // Positions (metres) and velocities gathered into slot order, padded to four lanes so
     // that the pair sweeps below run on whole AVX registers.
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) reduction(max : moved2)
     for (Index s = 0; s < n; ++s) {
       const Index i = particle_[s];
-      kinematics_[s].x << p.position[i] * scale, 0;
+      // (In three lanes: a Vec4 built on the stack and read back whole stalled store forwarding.)
+      const Vec3 x = p.position[i] * scale;
+      const Real d2 = (x - kinematics_[s].x.head<3>()).squaredNorm();
+      moved2 = std::max(moved2, d2 == d2 ? d2 : std::numeric_limits<Real>::infinity());  // (NaN: no bound)
+      kinematics_[s].x.head<3>() = x;
+      kinematics_[s].x[3] = 0;
       kinematics_[s].v << p.velocity_eval[i], 0;
     }  // (implicit barrier: a slot's pairs read the others' kinematics)
-#pragma omp for schedule(static) reduction(+ : fallbacks, over_limit)
+    const Real travel = travel_after(travel_, moved2);
+#pragma omp for schedule(static) reduction(+ : fallbacks, over_limit, measured)
     for (Index g = 0; g < groups; ++g) {
       const SlotGroup group = slot_group(g);
       const GroupState<Wide> st = evaluate<Wide>(group, kinematics_);
       store(group, st);
       for (int l = 0; l < group.count; ++l) {
         if (st.used_svd[l]) ++fallbacks;
-        if (break_length_ > 0) overstretched_[group.slot[l]] = st.overstretched[l];
+        if (common_break) {
+          measured += !(travel <= break_deadline_[group.slot[l]]);
+          overstretched_[group.slot[l]] = overstretched_now(group.slot[l], travel);
+        } else if (break_length_ > 0) {
+          ++measured;
+          overstretched_[group.slot[l]] = st.overstretched[l];
+        }
       }
       if (limits) {
         // (Lanes past count: the last slot.)
@@ -524,7 +572,9 @@ void ElasticSolid::update_state(System& system) {
       }
     }
   }
+  travel_ = travel_after(travel_, moved2);  // (as each thread found it)
   svd_fallbacks_ += fallbacks;
+  break_measurements_ = measured;
   over_limit_count_ = over_limit;
   dissipated_ += sum_in_particle_order(damping_power_) * system.dt();
 }
@@ -962,6 +1012,7 @@ void ElasticSolid::on_particles_changed(const std::vector<Index>& old_to_new, st
   refresh_all_entries();
   dead_pairs_ = 0;
   if (removed) compute_corrections();
+  forget_break_bounds();
 }
 
 Real ElasticSolid::principal_stress(Index slot, Vec3* direction) const {

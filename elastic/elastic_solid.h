@@ -115,10 +115,16 @@ class ElasticSolid : public Extension {
   long live_pairs() const { return static_cast<long>(pairs_.pairs.size()) - dead_pairs_; }
   bool pair_alive(Index pair) const { return visibility(pair) < 1; }
   // Pairs stretched past `length` kernel supports (the smaller of their two ends') are
-  // reported by overstretched_pairs(), found during update_state's pair sweep (0: off).
-  void set_break_length(Real length) { break_length_ = length; }
+  // reported by overstretched_pairs(), found by update_state (0: off).
+  void set_break_length(Real length) {
+    break_length_ = length;
+    forget_break_bounds();
+  }
   // The live pairs, ascending, longer than the break length at this step's positions.
   std::vector<Index> overstretched_pairs() const;
+  // How many slots the last update_state measured for the break check (the others' pairs
+  // were shown short by how little the slots had moved since; see overstretched_now).
+  long break_measurements() const { return break_measurements_; }
   // Stress limits per slot (tearing's thresholds, Pa; +inf: none): from then on each
   // update_state flags the slots whose Gershgorin bound on the largest principal stress
   // (gershgorin_stress_bound of stress(s)) exceeds their limit, in the pass that computes the
@@ -162,8 +168,14 @@ class ElasticSolid : public Extension {
   enum class BreakCheck { kNone, kPerPair };
   template <BreakCheck kCheck>
   void gather_pairs(Index s, const std::vector<SlotKinematics>& kin, PairSums& sums) const;
-  // Whether a pair of slot s is longer than `limit` (metres) at the positions of `kin`.
-  bool any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit) const;
+  // Whether a pair of slot s is longer than `limit` (metres) at the positions of `kin`; `bound`
+  // gets an upper bound on the square of its longest pair's length.
+  bool any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit, Real* bound = nullptr) const;
+  // The break check of update_state where every slot has the same support: any_pair_longer
+  // at this step's positions, unless `travel` (travel_ with this step's move) shows that no
+  // pair of the slot can have reached the break length since it was last measured.
+  bool overstretched_now(Index s, Real travel);
+  void forget_break_bounds();  // every slot measured at the next update_state
   void find_common_support();  // common_support_ from support_
   // common_volume_ from volume_, and where there is one, first_forward_ of every slot.
   void find_common_volume();
@@ -263,6 +275,14 @@ class ElasticSolid : public Extension {
   long dead_pairs_ = 0;                // dropped pairs still in the pair arrays
   Real break_length_ = 0;              // in kernel supports; 0: not checked
   std::vector<std::uint8_t> overstretched_;  // per slot, from the last update_state
+  // The break check's bound on how far pairs have stretched since they were measured. travel_:
+  // the largest distance any slot moved in each update_state (from the last one's positions),
+  // summed and rounded up; no pair's length has changed since by more than twice the travel
+  // added. break_deadline_, per slot: the travel up to which its pairs cannot reach the break
+  // length (-inf: measure). Derived: reset on loading, on compaction and with a new length.
+  Real travel_ = 0;
+  long break_measurements_ = 0;
+  std::vector<Real> break_deadline_;
   std::vector<Real> stress_limit_;           // per slot; empty: no flags (set_stress_limits)
   std::vector<std::uint8_t> over_limit_;     // per slot, from the last update_state
   long over_limit_count_ = 0;

@@ -149,6 +149,58 @@ TEST(Visibility, ExactlyThePairsLongerThanTwoAndAHalfSupportsAreDropped) {
   }
 }
 
+// The break check measures a slot's pairs only when the slots have moved enough since its
+// last measurement for one of them to have reached 2.5 supports. Stretched a little more at
+// each update (and turned), then in one jump, a block's flagged pairs are at every update
+// exactly the pairs longer than 2.5 supports, while most updates measure few slots.
+TEST(Visibility, TheBreakCheckFlagsWhatMeasuringEveryPairFlags) {
+  auto system = make_system(tearable_block(4, 4, 4));
+  ElasticSolid& e = elastic_of(*system);
+  ParticleSet& p = system->particles();
+  const std::vector<Vec3> rest = p.position;
+  const auto longer_pairs = [&] {
+    std::vector<Index> out;
+    for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+      const ElasticPair& pair = e.pairs().pairs[k];
+      const Real length = (p.position[e.particle(pair.a)] - p.position[e.particle(pair.b)]).norm();
+      if (length > 2.5 * e.pair_support(static_cast<Index>(k))) out.push_back(static_cast<Index>(k));
+    }
+    return out;
+  };
+  Vec3 centre = Vec3::Zero();
+  for (const Vec3& x : rest) centre += x / static_cast<Real>(rest.size());
+  // Pulled along x about the centre and flattened across: the pairs along x then grow nearly
+  // as fast as the bound allows, and the quick bound on a slot's longest pair is nearly that
+  // pair's length (with the deadlines set four times as far, breaks are missed here).
+  const auto deform = [&](Real f, Real angle) {
+    const Mat3 m = Eigen::AngleAxis<Real>(angle, Vec3::UnitZ()).toRotationMatrix() *
+                   Vec3(f, 0.1, 0.1).asDiagonal();
+    for (std::size_t i = 0; i < p.size(); ++i) p.position[i] = centre + m * (rest[i] - centre);
+  };
+  const long slots = static_cast<long>(e.slots());
+  long measured_while_short = 0, flagged_updates = 0;
+  for (int k = 0; k <= 500; ++k) {
+    deform(1 + 0.008 * k, 0.002 * k);  // to 5 times as long, turned by 1 radian
+    e.update_state(*system);
+    const std::vector<Index> expected = longer_pairs();
+    ASSERT_EQ(e.overstretched_pairs(), expected) << "update " << k;
+    if (k < 200) measured_while_short += e.break_measurements();  // (to 2.6 times as long)
+    flagged_updates += !expected.empty();
+  }
+  EXPECT_GT(flagged_updates, 10);
+  // While every pair is well short, the bound spares most measurements (nearer the break
+  // length, every slot is measured at every update).
+  EXPECT_LT(measured_while_short, slots * 200 / 4);
+  deform(1, 0);  // back at rest, then stretched 5 times at once: every slot is measured
+  e.update_state(*system);
+  EXPECT_TRUE(e.overstretched_pairs().empty());
+  deform(5, 0);
+  e.update_state(*system);
+  EXPECT_EQ(e.break_measurements(), slots);
+  EXPECT_EQ(e.overstretched_pairs(), longer_pairs());
+  EXPECT_FALSE(longer_pairs().empty());
+}
+
 TEST(Visibility, ForcesStayAntisymmetricWithPartlyOccludedPairs) {
   auto system = make_system(block_scene(5, 4, 4));
   ElasticSolid& e = elastic_of(*system);
