@@ -345,15 +345,12 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
   system.hash().query_aabb(c - reach - Vec3::Constant(lag), c + reach + Vec3::Constant(lag), query);
   const Real end_reach = margin * (1 + 1e-9), rim_reach = (disk.radius / scale + margin) * (1 + 1e-9);
   const Real rim_reach2 = rim_reach * rim_reach;
-  // The pairs of those particles (from either end), once each, in the hash's order. Within a
-  // disk the order does not matter (each pair gets one increment from it); across disks the
-  // increments add in disk order.
-  std::vector<Index>& candidates = scratch.candidates;
-  candidates.clear();
-  const ReferencePairs& pairs = e.pairs();
-  std::vector<std::uint8_t>& stamp = scratch.pair_stamp;
-  if (stamp.size() != pairs.pairs.size()) stamp.assign(pairs.pairs.size(), 0), scratch.stamp = 0;
-  if (++scratch.stamp == 0) std::fill(stamp.begin(), stamp.end(), 0), scratch.stamp = 1;
+  // The particles that can end a crossing pair (accepted), marked by this growth's stamp.
+  std::vector<Index>& accepted = scratch.accepted;
+  accepted.clear();
+  std::vector<std::uint8_t>& mark = scratch.slot_stamp;
+  if (mark.size() != e.slots()) mark.assign(e.slots(), 0), scratch.stamp = 0;
+  if (++scratch.stamp == 0) std::fill(mark.begin(), mark.end(), 0), scratch.stamp = 1;
   for (Index i : query) {
     if (i >= static_cast<Index>(p.size())) continue;
     const Index s = e.slot_of(i);
@@ -361,42 +358,52 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
     const Vec3 r = e.current_position(s) / scale - c;
     const Real along = disk.axis.dot(r);
     if (std::abs(along) > end_reach || r.squaredNorm() - along * along > rim_reach2) continue;
-    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
-      const Index pk = pairs.pair_ids[k];
-      if (stamp[pk] == scratch.stamp) continue;
-      stamp[pk] = scratch.stamp;
-      candidates.push_back(pk);
-    }
+    accepted.push_back(s);
+    mark[s] = scratch.stamp;
   }
+  // Their pairs, each once (a pair with both ends accepted from its smaller slot), straight
+  // from the slots' lists: a pair's ends are looked up (pairs.pairs, in pair order) only where
+  // its segment crosses the disk's plane, which few do. Within a disk the order does not
+  // matter (each pair gets one increment from it); across disks the increments add in disk
+  // order.
+  const ReferencePairs& pairs = e.pairs();
   // Pairs new to the disk are appended past the sorted part of `given` and merged in once at
   // the end (inserting each in place moved the whole tail: quadratic in a disk's pairs).
-  // The candidates are distinct pairs, so a key found new is not met again this step.
+  // Each pair is met once, so a key found new is not met again this step.
   const auto sorted_end = static_cast<std::ptrdiff_t>(d.given.size());
-  for (Index pk : candidates) {
-    const Index s = pairs.pairs[pk].a, t = pairs.pairs[pk].b;
-    const Real alpha = disk_opacity(disk, e.current_position(s), e.current_position(t));
-    if (!(alpha > 0)) continue;
-    const auto key = pair_key(p.id[e.particle(s)], p.id[e.particle(t)]);
-    const auto end = d.given.begin() + sorted_end;
-    auto it = std::lower_bound(d.given.begin(), end, key,
-                               [](const auto& entry, const auto& k2) { return entry.first < k2; });
-    Real* given = nullptr;
-    if (it == end || it->first != key) {
-      d.given.push_back({key, 0});
-      given = &d.given.back().second;
-      ++d.pairs_touched;
-    } else {
-      given = &it->second;
+  for (Index s : accepted) {
+    const Real side_s = (e.current_position(s) - disk.centre).dot(disk.axis);  // as plane_crossing
+    for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
+      const Index t = pairs.other_slot[k];
+      if (t < s && mark[t] == scratch.stamp) continue;  // (taken from t)
+      const Real side_t = (e.current_position(t) - disk.centre).dot(disk.axis);
+      if ((side_s < 0) == (side_t < 0)) continue;  // no crossing: disk_opacity would give 0
+      const Index pk = pairs.pair_ids[k];
+      const Index a = pairs.pairs[pk].a, b = pairs.pairs[pk].b;  // (the crossing from a to b)
+      const Real alpha = disk_opacity(disk, e.current_position(a), e.current_position(b));
+      if (!(alpha > 0)) continue;
+      const auto key = pair_key(p.id[e.particle(a)], p.id[e.particle(b)]);
+      const auto end = d.given.begin() + sorted_end;
+      auto it = std::lower_bound(d.given.begin(), end, key,
+                                 [](const auto& entry, const auto& k2) { return entry.first < k2; });
+      Real* given = nullptr;
+      if (it == end || it->first != key) {
+        d.given.push_back({key, 0});
+        given = &d.given.back().second;
+        ++d.pairs_touched;
+      } else {
+        given = &it->second;
+      }
+      // The particles a growing disk reaches belong to its crack: none seeds another while it
+      // is still opening.
+      out.opening.push_back(e.particle(a));
+      out.opening.push_back(e.particle(b));
+      // Each growth step adds only the increase over what this disk already gave the pair.
+      const Real increase = alpha - *given;
+      if (!(increase > 0)) continue;
+      *given = alpha;
+      increments.emplace_back(pk, increase);
     }
-    // The particles a growing disk reaches belong to its crack: none seeds another while it
-    // is still opening.
-    out.opening.push_back(e.particle(s));
-    out.opening.push_back(e.particle(t));
-    // Each growth step adds only the increase over what this disk already gave the pair.
-    const Real increase = alpha - *given;
-    if (!(increase > 0)) continue;
-    *given = alpha;
-    increments.emplace_back(pk, increase);
   }
   std::sort(d.given.begin() + sorted_end, d.given.end());
   std::inplace_merge(d.given.begin(), d.given.begin() + sorted_end, d.given.end());
@@ -429,7 +436,7 @@ void Tearing::add_memory_usage(MemoryUsage& out) const {
                         MemoryUsage::held(step_dropped_) + MemoryUsage::held(step_still_);
   for (const GrowResult& r : grow_results_) scratch += MemoryUsage::held(r.increments) + MemoryUsage::held(r.opening);
   for (const GrowScratch& g : grow_scratch_)
-    scratch += MemoryUsage::held(g.query) + MemoryUsage::held(g.candidates) + MemoryUsage::held(g.pair_stamp);
+    scratch += MemoryUsage::held(g.query) + MemoryUsage::held(g.accepted) + MemoryUsage::held(g.slot_stamp);
   out.add("tearing.scratch", scratch);
 }
 

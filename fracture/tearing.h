@@ -163,10 +163,10 @@ class Tearing : public Extension {
   };
   // Search buffers, one set per thread.
   struct GrowScratch {
-    std::vector<Index> query, candidates;
-    // Per pair: the last growth that listed it, counted in bytes (a byte a pair, not four:
-    // 51 bytes a particle less in the 24k tear), so all are cleared every 255 growths.
-    std::vector<std::uint8_t> pair_stamp;
+    std::vector<Index> query, accepted;  // the hash's particles in the disk's box; the slots that can end a crossing pair
+    // Per slot: the last growth that accepted it, counted in bytes, so all are cleared every
+    // 255 growths.
+    std::vector<std::uint8_t> slot_stamp;
     std::uint8_t stamp = 0;
   };
   void grow(const System& system, GrowingDisk& d, GrowResult& out, GrowScratch& scratch) const;

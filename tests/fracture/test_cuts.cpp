@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 
 #include "fracture/cut_schedule.h"
 #include "fracture_helpers.h"
@@ -123,6 +124,40 @@ TEST(ScheduledCut, ASoftCutLeavesPartlyOccludedPairsAcross) {
   EXPECT_GT(c.partly_occluded, 0);
   EXPECT_GT(elastic_of(*system).broken_pairs(), 0);  // the core did break some
   EXPECT_EQ(elastic_of(*system).pieces(), 1);         // held together by threads
+}
+
+// A tilted soft disk inserted at once (one growth step) gives every pair exactly the opacity
+// its segment gets from the disk, at the positions of the step that inserts it, and drops
+// those it makes opaque: the search finds every crossing pair, each once, and no other.
+TEST(ScheduledCut, ADiskGivesEveryPairWhatItsSegmentCrossesAndNoOther) {
+  nlohmann::json j = block_scene(10, 6, 6);
+  const Vec3 centre(0.047, 0.031, 0.026), axis = Vec3(1, 0.4, -0.3).normalized();
+  j["cuts"] = {cut(centre, axis, 0.035, 0.3, 1)};
+  auto system = make_system(j);
+  const ElasticSolid& e = elastic_of(*system);
+  const ParticleSet& p = system->particles();
+  const Real scale = system->sim_scale();
+  std::map<ParticleId, Vec3> at_insertion;  // metres, by id (the step renumbers the particles)
+  for (std::size_t i = 0; i < p.size(); ++i) at_insertion[p.id[i]] = p.position[i] * scale;
+  system->step();
+  const auto position_of = [&](Index slot) { return at_insertion.at(p.id[e.particle(slot)]); };
+  const auto done = tearing_of(*system).take_finished();
+  ASSERT_EQ(done.size(), 1u);
+  const FractureDisk& disk = done[0].disk;  // (metres, the axis as the parser and insert normalised it)
+  ASSERT_NEAR((disk.centre - centre * scale).norm(), 0, 1e-15);
+  ASSERT_NEAR((disk.axis - axis).norm(), 0, 1e-15);
+  int crossing = 0, partly = 0, dropped = 0;
+  for (std::size_t k = 0; k < e.pairs().pairs.size(); ++k) {
+    const ElasticPair& pair = e.pairs().pairs[k];
+    const Real alpha =
+        std::min<Real>(1, disk_opacity(disk, position_of(pair.a), position_of(pair.b)));
+    ASSERT_EQ(e.visibility(static_cast<Index>(k)), alpha) << "pair " << k;
+    crossing += alpha > 0, partly += alpha > 0 && alpha < 1, dropped += alpha >= 1;
+  }
+  EXPECT_GT(partly, 20);
+  EXPECT_GT(dropped, 10);
+  EXPECT_EQ(e.broken_pairs(), dropped);
+  EXPECT_EQ(done[0].pairs_touched, crossing);
 }
 
 TEST(ScheduledCut, CutsAreMadeInTheStepThatReachesTheirTime) {
