@@ -284,6 +284,14 @@ bool ElasticSolid::overstretched_now(Index s, Real travel) {
   return over;
 }
 
+// The visibility's first allocation took 3.5 ms at 2 threads in the 24k tear (2 MB of fresh
+// pages, in the step of the first tear): made here, it falls at the scene's build.
+void ElasticSolid::set_break_length(Real length) {
+  break_length_ = length;
+  if (length > 0 && visibility_.empty()) visibility_.assign(pairs_.pairs.size(), 0);
+  forget_break_bounds();
+}
+
 void ElasticSolid::forget_break_bounds() {
   travel_ = 0;
   break_deadline_.assign(break_length_ > 0 && common_support_ > 0 ? particle_.size() : 0,

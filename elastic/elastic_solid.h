@@ -115,11 +115,9 @@ class ElasticSolid : public Extension {
   long live_pairs() const { return static_cast<long>(pairs_.pairs.size()) - dead_pairs_; }
   bool pair_alive(Index pair) const { return visibility(pair) < 1; }
   // Pairs stretched past `length` kernel supports (the smaller of their two ends') are
-  // reported by overstretched_pairs(), found by update_state (0: off).
-  void set_break_length(Real length) {
-    break_length_ = length;
-    forget_break_bounds();
-  }
+  // reported by overstretched_pairs(), found by update_state (0: off). A solid that can
+  // tear holds its pairs' visibility from then on (else from the first change_visibility).
+  void set_break_length(Real length);
   // The live pairs, ascending, longer than the break length at this step's positions.
   std::vector<Index> overstretched_pairs() const;
   // How many slots the last update_state measured for the break check (the others' pairs
