@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <type_traits>
 
@@ -587,18 +588,40 @@ void ElasticSolid::update_state(System& system) {
   dissipated_ += sum_in_particle_order(damping_power_) * system.dt();
 }
 
+namespace {
+// body(s) for each s, ascending, with flags[s] != 0, eight flags at a time (few slots are
+// flagged: a byte at a time, the 24k tear's scan of its slots took 0.015 ms a step).
+template <class Body>
+void for_each_flagged(const std::vector<std::uint8_t>& flags, Body&& body) {
+  const std::size_t n = flags.size();
+  std::size_t s = 0;
+  for (; s + 8 <= n; s += 8) {
+    std::uint64_t eight;
+    std::memcpy(&eight, &flags[s], sizeof eight);
+    if (eight == 0) continue;
+    for (std::size_t k = s; k < s + 8; ++k)
+      if (flags[k]) body(k);
+  }
+  for (; s < n; ++s)
+    if (flags[s]) body(s);
+}
+}  // namespace
+
+void ElasticSolid::slots_over_stress_limit(std::vector<Index>& out) const {
+  for_each_flagged(over_limit_, [&](std::size_t s) { out.push_back(static_cast<Index>(s)); });
+}
+
 std::vector<Index> ElasticSolid::overstretched_pairs() const {
   std::vector<Index> out;
   if (!(break_length_ > 0)) return out;
-  for (std::size_t s = 0; s < particle_.size(); ++s) {
-    if (!overstretched_[s]) continue;
+  for_each_flagged(overstretched_, [&](std::size_t s) {
     for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
       const Index pk = pairs_.pair_ids[k], t = pairs_.other_slot[k];
       if (pairs_.pairs[pk].a != static_cast<Index>(s)) continue;  // once, from its first end (both ends flag it)
       const Real limit = break_length_ * std::min(support_[s], support_[t]);
       if ((kinematics_[t].x - kinematics_[s].x).squaredNorm() > limit * limit) out.push_back(pk);
     }
-  }
+  });
   std::sort(out.begin(), out.end());
   return out;
 }

@@ -132,6 +132,7 @@ class ElasticSolid : public Extension {
   bool has_stress_limits() const { return !stress_limit_.empty(); }
   long over_stress_limit_count() const { return over_limit_count_; }  // at the last update_state
   bool over_stress_limit(Index slot) const { return over_limit_[slot] != 0; }
+  void slots_over_stress_limit(std::vector<Index>& out) const;  // appended, ascending
   // Keep F = R (I + grad u) per slot from update_state on (fibres that follow material lines).
   void keep_deformation_gradient() { deformation_.assign(particle_.size(), Mat3::Identity()); }
   const Mat3& deformation_gradient(Index slot) const { return deformation_[slot]; }

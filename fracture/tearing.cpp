@@ -175,12 +175,19 @@ void Tearing::seed_cracks(const System& system) {
   // whose crack is still opening. The elastic state update flags them as it computes the
   // stress once the slots' limits are set (set_stress_limits, after the first step and after
   // any change of a strength or of the slots); until then, a pass over every slot's stress.
-  candidate_.assign(n, 0);
+  // (Only the last step's candidates are marked: zeroing those alone spares a pass over
+  // every slot.)
+  if (candidate_.size() != static_cast<std::size_t>(n)) candidate_.assign(n, 0);
+  else
+    for (Index s : candidates_) candidate_[s] = 0;
   candidates_.clear();
   if (stress_limits_current_ && e.has_stress_limits()) {
-    if (e.over_stress_limit_count() > 0)
-      for (Index s = 0; s < n; ++s)
-        if (e.over_stress_limit(s) && opening_until_[e.particle(s)] <= step) candidates_.push_back(s);
+    if (e.over_stress_limit_count() > 0) {
+      e.slots_over_stress_limit(candidates_);
+      candidates_.erase(std::remove_if(candidates_.begin(), candidates_.end(),
+                                       [&](Index s) { return opening_until_[e.particle(s)] > step; }),
+                        candidates_.end());
+    }
   } else {
 #pragma omp parallel for schedule(static) if (n > kParallelSlots)
     for (Index s = 0; s < n; ++s) {
@@ -537,6 +544,7 @@ void Tearing::on_particles_changed(const std::vector<Index>& old_to_new, std::si
   };
   for (auto& d : pending_) remap(d);
   for (auto& d : growing_) remap(d);
+  candidates_.clear(), candidate_.clear();  // (per slot: marked afresh at the next seeding)
 }
 
 Real Tearing::crack_roughness(const System& system, long* count) const {
