@@ -753,19 +753,20 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
       visibility_[d.id] = 1;
       pair_dw_[d.id] = pair_hourglass_[d.id] = 0;
     }
-    remove_from_lists(dropping);
     broken_pairs_ += static_cast<long>(dropped.size());
     dead_pairs_ += static_cast<long>(dropped.size());
   }
   std::sort(touched_slots.begin(), touched_slots.end());
   touched_slots.erase(std::unique(touched_slots.begin(), touched_slots.end()), touched_slots.end());
-  // Each slot writes only its own entries, correction and state, and each of the three reads
+  // Each slot writes only its own list, entries, correction and state, and each step reads
   // only the slot's own results of the ones before: one pass, in any order. A slot costs
   // about 1 us (an eigensolver and the slot's state), so a team pays from about 50 on: the
-  // 24k tear refreshes some 200 a step.
+  // 24k tear refreshes some 200 a step. (The dropped pairs' ends are among them; their lists
+  // shortened in this pass, not in one of their own before it: 0.025 ms a step in the tear.)
   const Index touched = static_cast<Index>(touched_slots.size());
 #pragma omp parallel for schedule(dynamic, 8) if (touched > 48)
   for (Index k = 0; k < touched; ++k) {
+    if (!dropping.empty()) remove_dropped_entries(touched_slots[k], dropping);
     refresh_entries(touched_slots[k]);
     compute_correction(touched_slots[k]);
     refresh_slot(touched_slots[k]);
@@ -773,29 +774,21 @@ std::vector<ElasticSolid::DroppedPair> ElasticSolid::change_visibility(
   return dropped;
 }
 
-// The lists of the dropped pairs' ends (ids ascending) without those pairs, each shortened
-// in place: the other slots' lists and every entry's position stay as they are.
-void ElasticSolid::remove_from_lists(const std::vector<Index>& dropped) {
-  std::vector<Index> ends;
-  ends.reserve(2 * dropped.size());
-  for (Index id : dropped) ends.push_back(pairs_.pairs[id].a), ends.push_back(pairs_.pairs[id].b);
-  std::sort(ends.begin(), ends.end());
-  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
-  for (Index s : ends) {
-    std::uint32_t w = pairs_.offset[s];
-    for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
-      const Index id = pairs_.pair_ids[k];
-      if (std::binary_search(dropped.begin(), dropped.end(), id)) continue;
-      pairs_.pair_ids[w] = id;
-      pairs_.other_slot[w] = pairs_.other_slot[k];
-      entry_weight_[w] = entry_weight_[k];
-      entry_gradient_[w] = entry_gradient_[k];
-      if (!entry_volume_.empty()) entry_volume_[w] = entry_volume_[k];
-      ++w;
-    }
-    pairs_.end[s] = w;
-    if (!first_forward_.empty()) find_first_forward(s);  // (removing entries keeps the order)
+// Slot s's list without the dropped pairs (ids ascending), shortened in place: the other
+// slots' lists and every entry's position stay as they are. Its entries' kernel data are left
+// to refresh_entries(s).
+void ElasticSolid::remove_dropped_entries(Index s, const std::vector<Index>& dropped) {
+  std::uint32_t w = pairs_.offset[s];
+  for (std::uint32_t k = pairs_.offset[s]; k < pairs_.end[s]; ++k) {
+    const Index id = pairs_.pair_ids[k];
+    if (std::binary_search(dropped.begin(), dropped.end(), id)) continue;
+    pairs_.pair_ids[w] = id;
+    pairs_.other_slot[w] = pairs_.other_slot[k];
+    ++w;
   }
+  if (w == pairs_.end[s]) return;
+  pairs_.end[s] = w;
+  if (!first_forward_.empty()) find_first_forward(s);  // (removing entries keeps the order)
 }
 
 #if defined(__AVX2__)

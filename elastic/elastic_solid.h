@@ -216,7 +216,7 @@ class ElasticSolid : public Extension {
   void compute_pair_kernel_data(std::size_t k);
   void compute_corrections();
   void compute_correction(Index s);
-  void remove_from_lists(const std::vector<Index>& dropped);  // ascending pair ids
+  void remove_dropped_entries(Index s, const std::vector<Index>& dropped);  // ascending pair ids
   void refresh_entries(Index s);  // slot s's entry_* from its pairs' kernel data
   void refresh_all_entries();
   // Stress and what the force sweep reads of slot s, from this step's positions.
