@@ -273,8 +273,9 @@ bool ElasticSolid::any_pair_longer(Index s, const std::vector<SlotKinematics>& k
 // break length need not be measured again until the slots have travelled half the shortfall
 // (the measurement, any_pair_longer, took 0.1 ms a step in the 24k tear). The flags are those
 // that measuring every slot every step gives.
-bool ElasticSolid::overstretched_now(Index s, Real travel) {
+bool ElasticSolid::overstretched_now(Index s, Real travel, long& measured) {
   if (travel <= break_deadline_[s]) return false;  // (never where travel is not finite)
+  ++measured;
   const Real limit = break_length_ * common_support_;
   Real bound2 = std::numeric_limits<Real>::infinity();
   const bool over = any_pair_longer(s, kinematics_, limit, &bound2);
@@ -561,8 +562,7 @@ void ElasticSolid::update_state(System& system) {
       for (int l = 0; l < group.count; ++l) {
         if (st.used_svd[l]) ++fallbacks;
         if (common_break) {
-          measured += !(travel <= break_deadline_[group.slot[l]]);
-          overstretched_[group.slot[l]] = overstretched_now(group.slot[l], travel);
+          overstretched_[group.slot[l]] = overstretched_now(group.slot[l], travel, measured);
         } else if (break_length_ > 0) {
           ++measured;
           overstretched_[group.slot[l]] = st.overstretched[l];

@@ -171,9 +171,10 @@ class ElasticSolid : public Extension {
   // gets an upper bound on the square of its longest pair's length.
   bool any_pair_longer(Index s, const std::vector<SlotKinematics>& kin, Real limit, Real* bound = nullptr) const;
   // The break check of update_state where every slot has the same support: any_pair_longer
-  // at this step's positions, unless `travel` (travel_ with this step's move) shows that no
-  // pair of the slot can have reached the break length since it was last measured.
-  bool overstretched_now(Index s, Real travel);
+  // at this step's positions (counted in `measured`), unless `travel` (travel_ with this
+  // step's move) shows that no pair of the slot can have reached the break length since it
+  // was last measured.
+  bool overstretched_now(Index s, Real travel, long& measured);
   void forget_break_bounds();  // every slot measured at the next update_state
   void find_common_support();  // common_support_ from support_
   // common_volume_ from volume_, and where there is one, first_forward_ of every slot.
