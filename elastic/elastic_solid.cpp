@@ -547,8 +547,10 @@ void ElasticSolid::update_state(System& system) {
       const Index i = particle_[s];
       // (In three lanes: a Vec4 built on the stack and read back whole stalled store forwarding.)
       const Vec3 x = p.position[i] * scale;
-      const Real d2 = (x - kinematics_[s].x.head<3>()).squaredNorm();
-      moved2 = std::max(moved2, d2 == d2 ? d2 : std::numeric_limits<Real>::infinity());  // (NaN: no bound)
+      if (common_break) {  // (only the break check reads the move)
+        const Real d2 = (x - kinematics_[s].x.head<3>()).squaredNorm();
+        moved2 = std::max(moved2, d2 == d2 ? d2 : std::numeric_limits<Real>::infinity());  // (NaN: no bound)
+      }
       kinematics_[s].x.head<3>() = x;
       kinematics_[s].x[3] = 0;
       kinematics_[s].v << p.velocity_eval[i], 0;

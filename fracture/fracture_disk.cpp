@@ -5,8 +5,8 @@
 namespace sph {
 
 std::optional<Vec3> plane_crossing(const FractureDisk& disk, const Vec3& p, const Vec3& q) {
-  const Real sp = (p - disk.centre).dot(disk.axis), sq = (q - disk.centre).dot(disk.axis);
-  if ((sp < 0) == (sq < 0)) return std::nullopt;  // same (half-open) side
+  const Real sp = plane_side(disk, p), sq = plane_side(disk, q);
+  if (!crosses_plane(sp, sq)) return std::nullopt;  // same (half-open) side
   const Real t = sp / (sp - sq);                   // sp != sq here
   return p + t * (q - p);
 }

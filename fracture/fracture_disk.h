@@ -20,6 +20,12 @@ void state_fields(Archive& a, FractureDisk& d) {
   a(d.centre), a(d.axis), a(d.radius), a(d.rigidity);
 }
 
+// The side of the disk's plane that p lies on: its distance along the axis (metres).
+inline Real plane_side(const FractureDisk& disk, const Vec3& p) { return (p - disk.centre).dot(disk.axis); }
+// Whether a segment whose ends lie at sides sp and sq (plane_side) crosses the plane, the
+// plane itself counting as the side the axis points to (see plane_crossing).
+inline bool crosses_plane(Real sp, Real sq) { return (sp < 0) != (sq < 0); }
+
 // Where the segment p -> q crosses the plane of `disk`, or nothing. The plane splits space
 // half-open: a point on it counts as the side the axis points to, so a segment that ends on
 // the plane crosses it only when it comes from the other side, a segment lying in the plane

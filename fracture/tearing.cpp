@@ -379,12 +379,11 @@ void Tearing::grow(const System& system, GrowingDisk& d, GrowResult& out, GrowSc
   // Each pair is met once, so a key found new is not met again this step.
   const auto sorted_end = static_cast<std::ptrdiff_t>(d.given.size());
   for (Index s : accepted) {
-    const Real side_s = (e.current_position(s) - disk.centre).dot(disk.axis);  // as plane_crossing
+    const Real side_s = plane_side(disk, e.current_position(s));
     for (std::uint32_t k = pairs.offset[s]; k < pairs.end[s]; ++k) {
       const Index t = pairs.other_slot[k];
       if (t < s && mark[t] == scratch.stamp) continue;  // (taken from t)
-      const Real side_t = (e.current_position(t) - disk.centre).dot(disk.axis);
-      if ((side_s < 0) == (side_t < 0)) continue;  // no crossing: disk_opacity would give 0
+      if (!crosses_plane(side_s, plane_side(disk, e.current_position(t)))) continue;  // (disk_opacity: 0)
       const Index pk = pairs.pair_ids[k];
       const Index a = pairs.pairs[pk].a, b = pairs.pairs[pk].b;  // (the crossing from a to b)
       const Real alpha = disk_opacity(disk, e.current_position(a), e.current_position(b));

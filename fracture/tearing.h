@@ -163,7 +163,8 @@ class Tearing : public Extension {
   };
   // Search buffers, one set per thread.
   struct GrowScratch {
-    std::vector<Index> query, accepted;  // the hash's particles in the disk's box; the slots that can end a crossing pair
+    // The hash's particles in the disk's box; the slots among them that can end a crossing pair.
+    std::vector<Index> query, accepted;
     // Per slot: the last growth that accepted it, counted in bytes, so all are cleared every
     // 255 growths.
     std::vector<std::uint8_t> slot_stamp;
