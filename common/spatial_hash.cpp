@@ -299,6 +299,183 @@ float candidate_reach2(double extent, double radius) {
   return static_cast<float>(reach * reach * (1 + 1e-6));
 }
 
+// Inside an OpenMP parallel region (its threads share the work): the positions of the
+// particles into the hash's order, as build_rows sized them, and the order itself.
+void gather_in_hash_order(const SpatialHash& hash, const std::vector<Vec3>& positions, bool floats, bool doubles,
+                          NeighbourList& out) {
+  const std::vector<Index>& order = hash.sorted_indices();
+  const Vec3 origin = hash.origin();
+  const Index n = static_cast<Index>(positions.size());
+#pragma omp for schedule(static)
+  for (Index k = 0; k < n; ++k) {
+    const Vec3& p = positions[order[k]];
+    if (floats) {
+      const Vec3 r = p - origin;
+      out.gathered_float_[0][k] = static_cast<float>(r.x());
+      out.gathered_float_[1][k] = static_cast<float>(r.y());
+      out.gathered_float_[2][k] = static_cast<float>(r.z());
+    }
+    if (doubles) {
+      out.gathered_[0][k] = p.x();
+      out.gathered_[1][k] = p.y();
+      out.gathered_[2][k] = p.z();
+    }
+    out.gathered_order_[k] = order[k];
+  }
+}
+
+// Candidate rows from half the pair tests: of each pair, the particle earlier in the hash's
+// order tests the later one (candidate_rows_within<true>), keeps it in its row and gives
+// itself to the later one's row. A row is in the hash's order (z-major cells, then slots),
+// so each is what the earlier particles gave it, in their order, then what it found: each
+// thread takes a run of slots in order, counts what it gives every row, and from the
+// counts summed by thread each thread knows where its entries of a row go. The same rows
+// at any thread count. They hold the rows of a full scan that are within the radius
+// (exactly; candidate_reach2 bounds the rounding whichever end tests the pair), and of the
+// few pairs just beyond it, those the earlier particle's test keeps. Inputs sized as
+// build_rows sizes them (floats, no far particles). With `staging`, the counts and each
+// thread's found entries wait there (its capacity, about twice what they need); without,
+// or where they outgrow it, in `out`'s blocks and given_. The 24k tear's rebuild at 2
+// threads: the scan 2.2 -> 1.4 ms, and placing the given entries 0.7 (the full scan's rows
+// were copied into place in 0.2-0.25): about 2.6 -> 2.4 ms in all.
+void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
+                                    NeighbourList& out, std::vector<Index>* staging) {
+  const Index n = static_cast<Index>(positions.size());
+  const Vec3 origin = hash.origin();
+  const float* fx = out.gathered_float_[0].data();
+  const float* fy = out.gathered_float_[1].data();
+  const float* fz = out.gathered_float_[2].data();
+  const Index* gorder = out.gathered_order_.data();
+  const int max_threads = std::max(1, omp_get_max_threads());
+  const std::size_t counts = static_cast<std::size_t>(max_threads) * n;
+  // Staging: the counts first, then an equal part for each thread's entries.
+  if (staging) staging->resize(staging->capacity());  // (no allocation)
+  const bool staged = staging != nullptr && staging->size() >= counts + static_cast<std::size_t>(max_threads) * 1024;
+  Index* given;
+  if (staged) {
+    given = staging->data();
+  } else {
+    out.given_.resize(counts);
+    given = out.given_.data();
+  }
+  const std::size_t part = staged ? (staging->size() - counts) / max_threads : 0;
+  if (out.blocks_.size() < static_cast<std::size_t>(max_threads)) out.blocks_.resize(max_threads);
+  out.offset.resize(static_cast<std::size_t>(n) + 1);
+  out.offset[0] = 0;
+  out.row_end.clear();
+  out.distance.clear();
+  std::uint32_t* offset = out.offset.data();
+  // given_by(u, i): thread u's count of row i's entries, then where its next one goes.
+  const auto given_by = [given, n](int u, Index i) -> std::uint32_t& {
+    return reinterpret_cast<std::uint32_t*>(given)[static_cast<std::size_t>(u) * n + i];
+  };
+  // blocks_[t].base: the entries of the rows of thread t's particles, then of those before them.
+  NeighbourList::Block* blocks = out.blocks_.data();
+  bool too_many = false;
+#pragma omp parallel
+  {
+    gather_in_hash_order(hash, positions, true, false, out);
+    const int threads = omp_get_num_threads(), t = omp_get_thread_num();
+    const Index first = static_cast<Index>(static_cast<std::int64_t>(n) * t / threads);
+    const Index last = static_cast<Index>(static_cast<std::int64_t>(n) * (t + 1) / threads);
+    std::uint32_t* mine = &given_by(t, 0);  // (this thread's counts: n of them)
+    std::fill_n(mine, n, 0u);
+    // What this thread found, particle by particle in slot order: the count, then the entries.
+    NeighbourList::Block& block = blocks[t];
+    Index* found = staged ? staging->data() + counts + part * t : nullptr;
+    std::size_t room = staged ? part : 0, used = 0;
+#pragma omp barrier
+    SpatialHash::CandidateRows rows;
+    for (Index k = first; k < last; ++k) {
+      const Index i = gorder[k];
+      int slots = 0;
+      const int row_count = hash.candidate_rows_within<true>(positions[i], radius, rows, &slots, k);
+      const std::size_t need = used + 1 + static_cast<std::size_t>(slots) + kPad;
+      if (need > room) {  // outgrown (or no staging): to the thread's block
+        if (found != block.index.data()) {
+          block.index.resize(std::max<std::size_t>(2 * used, need + 1024));
+          if (found) std::copy_n(found, used, block.index.begin());
+        } else {
+          block.index.resize(std::max<std::size_t>(2 * block.index.size(), need + 1024));
+        }
+        found = block.index.data();
+        room = block.index.size();
+      }
+      Index* entries = found + used + 1;
+      const Vec3 r = positions[i] - origin;
+      const float reach2 = candidate_reach2(r.cwiseAbs().maxCoeff(), radius);
+      const float xi = static_cast<float>(r.x()), yi = static_cast<float>(r.y()), zi = static_cast<float>(r.z());
+      std::size_t count = 0;
+      for (int q = 0; q < row_count; ++q)
+        count = scan_candidates(fx, fy, fz, gorder, rows[q][0], rows[q][1], i, xi, yi, zi, reach2, entries, count);
+      found[used] = static_cast<Index>(count);
+      for (std::size_t e = 0; e < count; ++e) ++mine[entries[e]];
+      offset[i + 1] = static_cast<std::uint32_t>(count);  // (for now)
+      used += 1 + count;
+    }
+#pragma omp barrier
+    // Row sizes, summed over this thread's particles (by index); then, from each thread's
+    // start, each row's end and where each thread's entries of it begin.
+    // (Any split of the rows would do; the slots' is at hand.)
+    std::uint64_t sum = 0;
+    for (Index i = first; i < last; ++i) {
+      sum += offset[i + 1];
+      for (int u = 0; u < threads; ++u) sum += given_by(u, i);
+    }
+    block.base = sum;
+#pragma omp barrier
+#pragma omp single
+    {
+      std::uint64_t total = 0;
+      for (int u = 0; u < threads; ++u) {
+        const std::uint64_t rows = blocks[u].base;
+        blocks[u].base = total;
+        total += rows;
+      }
+      if (total > std::numeric_limits<std::uint32_t>::max()) {
+        too_many = true;
+      } else {
+        if (total > out.index.capacity()) out.index.reserve(total + total / 8);  // (as concatenate_blocks)
+        out.index.resize(total);
+      }
+    }  // (implicit barrier)
+    if (!too_many) {
+      std::uint32_t at = static_cast<std::uint32_t>(block.base);
+      for (Index i = first; i < last; ++i) {
+        const std::uint32_t own = offset[i + 1];
+        for (int u = 0; u < threads; ++u) {
+          std::uint32_t& g = given_by(u, i);
+          const std::uint32_t c = g;
+          g = at;
+          at += c;
+        }
+        at += own;
+        offset[i + 1] = at;
+      }
+    }
+#pragma omp barrier
+    if (!too_many) {
+      Index* index = out.index.data();
+      std::size_t at = 0;
+      for (Index k = first; k < last; ++k) {
+        const Index i = gorder[k];
+        const std::uint32_t count = static_cast<std::uint32_t>(found[at]);
+        const Index* entries = found + at + 1;
+        std::copy_n(entries, count, index + (offset[i + 1] - count));
+        for (std::uint32_t e = 0; e < count; ++e) index[mine[entries[e]]++] = i;
+        at += 1 + count;
+      }
+    }
+  }
+  // Staged, the blocks and counts keep nothing between builds.
+  if (staged) {
+    for (NeighbourList::Block& b : out.blocks_)
+      if (b.index.capacity() > 0) std::vector<Index>().swap(b.index);
+    std::vector<Index>().swap(out.given_);
+  }
+  if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
+}
+
 // build_neighbour_list and build_candidate_list (Scan says which).
 void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius, NeighbourList& out,
                 Scan scan, std::vector<Index>* staging) {
@@ -346,6 +523,12 @@ void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Rea
   }
   std::vector<Index>& gorder = out.gathered_order_;
   gorder.resize(n + kPad, -1);
+  // Candidates in floats test each pair once; the exact scans, and a candidate scan with
+  // far particles, test it from both ends (below).
+  if (floats && !far_particles) {
+    build_candidate_rows_by_halves(hash, positions, radius, out, staging);
+    return;
+  }
   out.offset.resize(static_cast<std::size_t>(n) + 1);
   out.offset[0] = 0;
   out.row_end.clear();  // compressed rows
@@ -364,22 +547,7 @@ void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Rea
 
 #pragma omp parallel
   {
-#pragma omp for schedule(static)
-    for (Index k = 0; k < n; ++k) {
-      const Vec3& p = positions[order[k]];
-      if (floats) {
-        const Vec3 r = p - origin;
-        fx[k] = static_cast<float>(r.x());
-        fy[k] = static_cast<float>(r.y());
-        fz[k] = static_cast<float>(r.z());
-      }
-      if (doubles) {
-        gx[k] = p.x();
-        gy[k] = p.y();
-        gz[k] = p.z();
-      }
-      gorder[k] = order[k];
-    }
+    gather_in_hash_order(hash, positions, floats, doubles, out);
 
     // Rows of the particles of one chunk [begin, end) (in index order) go to the chunk's own
     // buffer (its part of the staging area, or its block); chunks are handed out dynamically
@@ -483,7 +651,7 @@ void NeighbourList::add_memory_usage(const std::string& prefix, MemoryUsage& out
   std::size_t scratch = MemoryUsage::held(packed_);
   for (const auto& g : gathered_) scratch += MemoryUsage::held(g);
   for (const auto& g : gathered_float_) scratch += MemoryUsage::held(g);
-  scratch += MemoryUsage::held(gathered_order_);
+  scratch += MemoryUsage::held(gathered_order_) + MemoryUsage::held(given_);
   out.add(prefix + ".build_scratch", scratch);
 }
 

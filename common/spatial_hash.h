@@ -103,8 +103,11 @@ class SpatialHash {
   // of the 3x3x3 block beyond the sphere). radius at most 2 cell widths (not checked here).
   // `slots`, where given, receives the rows' lengths summed (counted as they are made: the
   // caller's sum over `rows`, vectorised, loaded them whole before their stores had reached
-  // the cache, and waited: 8% of a rebuild's samples).
-  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows, int* slots = nullptr) const {
+  // the cache, and waited: 8% of a rebuild's samples). kLaterOnly: only the slots after
+  // `slot`, which must be p's own slot in the hash (a particle that the hash was built
+  // with): p's own row of cells from slot + 1, and the rows after it.
+  template <bool kLaterOnly = false>
+  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows, int* slots = nullptr, int slot = -1) const {
     const auto c = cell_coords(p);
     const Real radius2 = radius * radius;
     const int reach = reach_for(radius);
@@ -125,7 +128,8 @@ class SpatialHash {
     std::array<std::array<Real, kSpan>, 2> gap_yz;  // axes y and z (read one value at a time)
     for (int a = 1; a < 3; ++a)
       for (int d = 0; d < kSpan; ++d) gap_yz[a - 1][d] = gap_of(a, d);
-    const int z0 = std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, dims_[2] - 1);
+    // (Rows are z-major, then y, so the later slots are in the rows from p's own on.)
+    const int z0 = kLaterOnly ? c[2] : std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, dims_[2] - 1);
     const int y0 = std::max(c[1] - reach, 0), y1 = std::min(c[1] + reach, dims_[1] - 1);
     // Along x the cells kept form one run around c[0] (its own cell has no gap): its ends
     // move in past each cell too far, counted without branches (the loops that walked them
@@ -140,7 +144,7 @@ class SpatialHash {
 #endif
     int count = 0, total = 0;
     for (int z = z0; z <= z1; ++z)
-      for (int y = y0; y <= y1; ++y) {
+      for (int y = kLaterOnly && z == c[2] ? c[1] : y0; y <= y1; ++y) {
         const Real yz = gap_yz[0][y - c[1] + kMaxReach] + gap_yz[1][z - c[2] + kMaxReach];
 #if defined(__AVX2__)
         // Lanes 0 and 1: cells c[0] - 2 and - 1 too far; lanes 2 and 3: c[0] + 1 and + 2.
@@ -154,7 +158,9 @@ class SpatialHash {
 #endif
         const int row = (z * dims_[1] + y) * dims_[0];
         if (yz < radius2) {
-          const int begin = cell_start_[row + first], end = cell_start_[row + last + 1];
+          int begin = cell_start_[row + first];
+          const int end = cell_start_[row + last + 1];
+          if (kLaterOnly && z == c[2] && y == c[1]) begin = slot + 1;  // (p's own row: p's cell has no gap)
           rows[count++] = {begin, end};
           total += end - begin;
         }
@@ -234,6 +240,9 @@ struct NeighbourList {
   std::vector<Index> gathered_order_;  // the hash's order, padded like gathered_
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
+  // build_candidate_list without a staging area large enough: each thread's count of the
+  // entries it gives every row (see build_candidate_rows_by_halves).
+  std::vector<Index> given_;
 };
 
 // One pass over the hash, parallel over particles with OpenMP: the rows of each chunk of
@@ -255,7 +264,9 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
 // coordinates beyond `radius`: the distances are tested in floats, eight at a time, against
 // a radius widened by a bound on their rounding (a particle more than 1e6 from the grid's
 // origin is scanned exactly). A caller that filters the rows to a smaller radius, exactly,
-// finds the same rows.
+// finds the same rows. Each pair is tested once, by its particle earlier in the hash's
+// order (the exact scans test it from both ends); `staging` then holds each thread's
+// count of what it gives every row and what it found, and is used where that fits.
 void build_candidate_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out, std::vector<Index>* staging = nullptr);
 

@@ -112,8 +112,15 @@ TEST(BenchCompare, FromTheCommandLine) {
   const std::string old_file = (dir.path / "old.json").string(), slow_file = (dir.path / "slow.json").string();
   auto r = run_sph("bench --quick --cases 'scaling/10k$' --threads 1 --steps 3 --json " + old_file);
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  // The same document with every step twice as long.
-  json slow = json::parse(read_text(old_file));
+  // Its spread narrowed to the median (three steps on a loaded machine can spread more than
+  // 2x, and the verdict below compares quartiles), then the same document with every step
+  // twice as long.
+  json old = json::parse(read_text(old_file));
+  for (auto& c : old["cases"])
+    for (auto& run : c["runs"])
+      for (auto& [key, value] : run["spread_ms"].items()) value = run["ms_per_step"];
+  write_text(old_file, old.dump());
+  json slow = old;
   for (auto& c : slow["cases"])
     for (auto& run : c["runs"]) {
       run["ms_per_step"] = 2 * run["ms_per_step"].get<double>();

@@ -430,9 +430,39 @@ TEST(SpatialHash, CandidateListOutsideTheGrid) {
     const auto cluster = random_points(60, centre - Vec3::Constant(0.1), centre + Vec3::Constant(0.1), 31);
     x.insert(x.end(), cluster.begin(), cluster.end());
   }
+  // Without the particles beyond 1e6 (and the NaN), each pair is tested once, from either
+  // end: clusters 50 and 8e3 away, clamped into the grid's edge cells.
+  std::vector<Vec3> near(x.begin(), x.end() - 60);
+  near.push_back(near[7]);
+  expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, near);
   x.push_back(x[7]);
   x.push_back(Vec3(std::numeric_limits<Real>::quiet_NaN(), 0.5, 0.5));
   expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, x);
+}
+
+// A candidate build tests each pair from one end, and where a staging area is given, each
+// thread's counts and found entries wait there: the same rows with none, with one where the
+// threads' entries outgrow their parts after a few dozen particles (and move to blocks of
+// their own), and with one that holds everything.
+TEST(SpatialHash, CandidateListIsTheSameWhateverItsStagingHolds) {
+  const CubeCloud cloud(33);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(2);
+  NeighbourList plain;
+  build_candidate_list(cloud.hash, cloud.x, 0.1, plain);
+  const std::size_t n = cloud.x.size();
+  const std::size_t counts = 2 * n;  // (one per particle and thread)
+  for (const std::size_t capacity : {std::size_t{1000}, counts + 2 * (1024 + 2000), counts + 2 * plain.index.size()}) {
+    std::vector<Index> staging;
+    staging.reserve(capacity);
+    NeighbourList staged;
+    build_candidate_list(cloud.hash, cloud.x, 0.1, staged, &staging);
+    EXPECT_EQ(staged.offset, plain.offset) << capacity;
+    EXPECT_EQ(staged.index, plain.index) << capacity;
+    EXPECT_EQ(staging.capacity(), capacity);  // (used, not grown)
+  }
+  omp_set_num_threads(saved);
+  EXPECT_GT(plain.index.size(), 20 * n);
 }
 
 // Pairs a hair inside and outside the radius (1e-7 relative), at coordinates up to 60
