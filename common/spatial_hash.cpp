@@ -299,6 +299,13 @@ float candidate_reach2(double extent, double radius) {
   return static_cast<float>(reach * reach * (1 + 1e-6));
 }
 
+// Whether a staging area of `capacity` entries can hold build_candidate_rows_by_halves's
+// counts for n rows and some room for each thread.
+bool halves_fit(std::size_t capacity, Index n) {
+  const std::size_t threads = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+  return capacity >= threads * (static_cast<std::size_t>(n) + 1024);
+}
+
 // Inside an OpenMP parallel region (its threads share the work): the positions of the
 // particles into the hash's order, as build_rows sized them, and the order itself.
 void gather_in_hash_order(const SpatialHash& hash, const std::vector<Vec3>& positions, bool floats, bool doubles,
@@ -333,13 +340,14 @@ void gather_in_hash_order(const SpatialHash& hash, const std::vector<Vec3>& posi
 // at any thread count. They hold the rows of a full scan that are within the radius
 // (exactly; candidate_reach2 bounds the rounding whichever end tests the pair), and of the
 // few pairs just beyond it, those the earlier particle's test keeps. Inputs sized as
-// build_rows sizes them (floats, no far particles). With `staging`, the counts and each
-// thread's found entries wait there (its capacity, about twice what they need); without,
-// or where they outgrow it, in `out`'s blocks and given_. The 24k tear's rebuild at 2
+// build_rows sizes them (floats, no far particles); `staging` holds the counts
+// (halves_fit) and then, in equal parts, each thread's found entries (the filtered rows'
+// storage: about twice what they need), or where a thread outgrows its part, its block
+// for this build. The 24k tear's rebuild at 2
 // threads: the scan 2.2 -> 1.4 ms, and placing the given entries 0.7 (the full scan's rows
 // were copied into place in 0.2-0.25): about 2.6 -> 2.4 ms in all.
 void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
-                                    NeighbourList& out, std::vector<Index>* staging) {
+                                    NeighbourList& out, std::vector<Index>& staging) {
   const Index n = static_cast<Index>(positions.size());
   const Vec3 origin = hash.origin();
   const float* fx = out.gathered_float_[0].data();
@@ -348,17 +356,9 @@ void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<V
   const Index* gorder = out.gathered_order_.data();
   const int max_threads = std::max(1, omp_get_max_threads());
   const std::size_t counts = static_cast<std::size_t>(max_threads) * n;
-  // Staging: the counts first, then an equal part for each thread's entries.
-  if (staging) staging->resize(staging->capacity());  // (no allocation)
-  const bool staged = staging != nullptr && staging->size() >= counts + static_cast<std::size_t>(max_threads) * 1024;
-  Index* given;
-  if (staged) {
-    given = staging->data();
-  } else {
-    out.given_.resize(counts);
-    given = out.given_.data();
-  }
-  const std::size_t part = staged ? (staging->size() - counts) / max_threads : 0;
+  staging.resize(staging.capacity());  // (no allocation)
+  Index* given = staging.data();
+  const std::size_t part = (staging.size() - counts) / max_threads;
   if (out.blocks_.size() < static_cast<std::size_t>(max_threads)) out.blocks_.resize(max_threads);
   out.offset.resize(static_cast<std::size_t>(n) + 1);
   out.offset[0] = 0;
@@ -382,8 +382,8 @@ void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<V
     std::fill_n(mine, n, 0u);
     // What this thread found, particle by particle in slot order: the count, then the entries.
     NeighbourList::Block& block = blocks[t];
-    Index* found = staged ? staging->data() + counts + part * t : nullptr;
-    std::size_t room = staged ? part : 0, used = 0;
+    Index* found = staging.data() + counts + part * t;
+    std::size_t room = part, used = 0;
 #pragma omp barrier
     SpatialHash::CandidateRows rows;
     for (Index k = first; k < last; ++k) {
@@ -392,12 +392,11 @@ void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<V
       const int row_count = hash.candidate_rows_within<true>(positions[i], radius, rows, &slots, k);
       const std::size_t need = used + 1 + static_cast<std::size_t>(slots) + kPad;
       if (need > room) {  // outgrown (or no staging): to the thread's block
-        if (found != block.index.data()) {
-          block.index.resize(std::max<std::size_t>(2 * used, need + 1024));
-          if (found) std::copy_n(found, used, block.index.begin());
-        } else {
-          block.index.resize(std::max<std::size_t>(2 * block.index.size(), need + 1024));
-        }
+        // (Sized to what is needed: the vector's capacity grows geometrically, but only the
+        // entries resize sets are touched, and so resident.)
+        const bool from_staging = found != block.index.data();
+        block.index.resize(need + 4096);
+        if (from_staging) std::copy_n(found, used, block.index.begin());
         found = block.index.data();
         room = block.index.size();
       }
@@ -467,12 +466,9 @@ void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<V
       }
     }
   }
-  // Staged, the blocks and counts keep nothing between builds.
-  if (staged) {
-    for (NeighbourList::Block& b : out.blocks_)
-      if (b.index.capacity() > 0) std::vector<Index>().swap(b.index);
-    std::vector<Index>().swap(out.given_);
-  }
+  // The blocks keep nothing between builds.
+  for (NeighbourList::Block& b : out.blocks_)
+    if (b.index.capacity() > 0) std::vector<Index>().swap(b.index);
   if (too_many) throw std::length_error("build_neighbour_list: more than 2^32 neighbour entries");
 }
 
@@ -523,10 +519,12 @@ void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Rea
   }
   std::vector<Index>& gorder = out.gathered_order_;
   gorder.resize(n + kPad, -1);
-  // Candidates in floats test each pair once; the exact scans, and a candidate scan with
-  // far particles, test it from both ends (below).
-  if (floats && !far_particles) {
-    build_candidate_rows_by_halves(hash, positions, radius, out, staging);
+  // Candidates in floats test each pair once where the staging area holds the counts and
+  // some room. The exact scans, and a candidate scan with far particles or without such a
+  // staging area (the first build: counts and entries in blocks of their own raised its
+  // peak resident memory by 25 bytes a particle), test each pair from both ends (below).
+  if (floats && !far_particles && staging && halves_fit(staging->capacity(), n)) {
+    build_candidate_rows_by_halves(hash, positions, radius, out, *staging);
     return;
   }
   out.offset.resize(static_cast<std::size_t>(n) + 1);
@@ -651,7 +649,7 @@ void NeighbourList::add_memory_usage(const std::string& prefix, MemoryUsage& out
   std::size_t scratch = MemoryUsage::held(packed_);
   for (const auto& g : gathered_) scratch += MemoryUsage::held(g);
   for (const auto& g : gathered_float_) scratch += MemoryUsage::held(g);
-  scratch += MemoryUsage::held(gathered_order_) + MemoryUsage::held(given_);
+  scratch += MemoryUsage::held(gathered_order_);
   out.add(prefix + ".build_scratch", scratch);
 }
 

@@ -240,9 +240,6 @@ struct NeighbourList {
   std::vector<Index> gathered_order_;  // the hash's order, padded like gathered_
   std::vector<Real> packed_;  // filter_neighbour_list: x, y, z, 0 of particle j at 4j (32-byte aligned)
   std::vector<Block> blocks_;
-  // build_candidate_list without a staging area large enough: each thread's count of the
-  // entries it gives every row (see build_candidate_rows_by_halves).
-  std::vector<Index> given_;
 };
 
 // One pass over the hash, parallel over particles with OpenMP: the rows of each chunk of
@@ -264,9 +261,10 @@ void build_neighbour_list(const SpatialHash& hash, const std::vector<Vec3>& posi
 // coordinates beyond `radius`: the distances are tested in floats, eight at a time, against
 // a radius widened by a bound on their rounding (a particle more than 1e6 from the grid's
 // origin is scanned exactly). A caller that filters the rows to a smaller radius, exactly,
-// finds the same rows. Each pair is tested once, by its particle earlier in the hash's
-// order (the exact scans test it from both ends); `staging` then holds each thread's
-// count of what it gives every row and what it found, and is used where that fits.
+// finds the same rows. Where `staging` holds a count per row and thread and some room,
+// each pair is tested once, by its particle earlier in the hash's order, and the staging
+// area holds those counts and what each thread found; else from both ends, as the exact
+// scans do (the few pairs just beyond `radius` may then differ).
 void build_candidate_list(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                           NeighbourList& out, std::vector<Index>* staging = nullptr);
 

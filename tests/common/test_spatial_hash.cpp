@@ -373,8 +373,10 @@ TEST(SpatialHash, ListWithoutDistancesHasTheSameRows) {
 // pairs, in the same order) and at most a few more pairs, each closer than the radius plus
 // the documented bound on the rounding (1e-6 relative, and about 7e-7 of the particle's
 // coordinates from the grid's origin); the same at 1 and 2 threads. Returns the extra pairs.
+// With `staging` > 0, built with a staging area of that capacity (each pair tested once
+// where it holds the counts, see build_candidate_list).
 std::size_t expect_candidates_hold_the_exact_rows(const Vec3& lo, const Vec3& hi, Real cell, Real radius,
-                                                   const std::vector<Vec3>& x) {
+                                                   const std::vector<Vec3>& x, std::size_t staging = 0) {
   SpatialHash hash;
   hash.configure(lo, hi, cell);
   hash.build(x);
@@ -384,7 +386,9 @@ std::size_t expect_candidates_hold_the_exact_rows(const Vec3& lo, const Vec3& hi
   std::vector<NeighbourList> lists(2);
   for (int t = 1; t <= 2; ++t) {
     omp_set_num_threads(t);
-    build_candidate_list(hash, x, radius, lists[t - 1]);
+    std::vector<Index> area;
+    area.reserve(staging);
+    build_candidate_list(hash, x, radius, lists[t - 1], staging > 0 ? &area : nullptr);
   }
   omp_set_num_threads(saved);
   EXPECT_EQ(lists[0].offset, lists[1].offset);
@@ -414,10 +418,14 @@ std::size_t expect_candidates_hold_the_exact_rows(const Vec3& lo, const Vec3& hi
 
 // In a random cloud the pairs within the margin are a handful among 10^5 and more (rows of
 // about 8 and 60 at the two radii).
+// Tested from both ends (no staging area) and from one (a staging area as the filtered rows
+// give one, about twice what the counts and half the rows need).
 TEST(SpatialHash, CandidateListHoldsTheExactRows) {
   const CubeCloud cloud(29);
-  EXPECT_LT(expect_candidates_hold_the_exact_rows(Vec3::Zero(), Vec3::Ones(), 0.05, 0.05, cloud.x), 20u);
-  EXPECT_LT(expect_candidates_hold_the_exact_rows(Vec3::Zero(), Vec3::Ones(), 0.05, 0.1, cloud.x), 100u);
+  for (const std::size_t staging : {std::size_t{0}, 80 * cloud.x.size()}) {
+    EXPECT_LT(expect_candidates_hold_the_exact_rows(Vec3::Zero(), Vec3::Ones(), 0.05, 0.05, cloud.x, staging), 20u);
+    EXPECT_LT(expect_candidates_hold_the_exact_rows(Vec3::Zero(), Vec3::Ones(), 0.05, 0.1, cloud.x, staging), 100u);
+  }
 }
 
 // Near and far outside the grid: beyond 1e6 from its origin a particle is scanned exactly,
@@ -430,39 +438,43 @@ TEST(SpatialHash, CandidateListOutsideTheGrid) {
     const auto cluster = random_points(60, centre - Vec3::Constant(0.1), centre + Vec3::Constant(0.1), 31);
     x.insert(x.end(), cluster.begin(), cluster.end());
   }
-  // Without the particles beyond 1e6 (and the NaN), each pair is tested once, from either
-  // end: clusters 50 and 8e3 away, clamped into the grid's edge cells.
+  // Without the particles beyond 1e6 (and the NaN), and with a staging area, each pair is
+  // tested once, from either end: clusters 50 and 8e3 away, clamped into the grid's edge cells.
   std::vector<Vec3> near(x.begin(), x.end() - 60);
   near.push_back(near[7]);
-  expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, near);
+  expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, near, 80 * near.size());
   x.push_back(x[7]);
   x.push_back(Vec3(std::numeric_limits<Real>::quiet_NaN(), 0.5, 0.5));
   expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, x);
 }
 
-// A candidate build tests each pair from one end, and where a staging area is given, each
-// thread's counts and found entries wait there: the same rows with none, with one where the
-// threads' entries outgrow their parts after a few dozen particles (and move to blocks of
-// their own), and with one that holds everything.
+// Tested from one end, a candidate build keeps each thread's counts and found entries in
+// the staging area: the same rows where the threads' entries outgrow their parts after a
+// few dozen particles (and move to blocks of their own for the build) as where it holds
+// everything. A staging area too small for the counts, or none, gives the rows tested from
+// both ends.
 TEST(SpatialHash, CandidateListIsTheSameWhateverItsStagingHolds) {
   const CubeCloud cloud(33);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(2);
-  NeighbourList plain;
-  build_candidate_list(cloud.hash, cloud.x, 0.1, plain);
   const std::size_t n = cloud.x.size();
   const std::size_t counts = 2 * n;  // (one per particle and thread)
-  for (const std::size_t capacity : {std::size_t{1000}, counts + 2 * (1024 + 2000), counts + 2 * plain.index.size()}) {
+  auto build = [&](std::size_t capacity) {
     std::vector<Index> staging;
     staging.reserve(capacity);
-    NeighbourList staged;
-    build_candidate_list(cloud.hash, cloud.x, 0.1, staged, &staging);
-    EXPECT_EQ(staged.offset, plain.offset) << capacity;
-    EXPECT_EQ(staged.index, plain.index) << capacity;
+    NeighbourList list;
+    build_candidate_list(cloud.hash, cloud.x, 0.1, list, capacity > 0 ? &staging : nullptr);
     EXPECT_EQ(staging.capacity(), capacity);  // (used, not grown)
-  }
+    return list;
+  };
+  const NeighbourList roomy = build(counts + 100 * n), tight = build(counts + 2 * (1024 + 2000));
+  EXPECT_EQ(tight.offset, roomy.offset);
+  EXPECT_EQ(tight.index, roomy.index);
+  const NeighbourList none = build(0), small = build(counts);
+  EXPECT_EQ(small.offset, none.offset);
+  EXPECT_EQ(small.index, none.index);
   omp_set_num_threads(saved);
-  EXPECT_GT(plain.index.size(), 20 * n);
+  EXPECT_GT(roomy.index.size(), 20 * n);
 }
 
 // Pairs a hair inside and outside the radius (1e-7 relative), at coordinates up to 60
