@@ -116,6 +116,14 @@ void SpatialHash::add_memory_usage(const std::string& prefix, MemoryUsage& out) 
   out.add(prefix + ".particle_cell", particle_cell_);
 }
 
+Index SpatialHash::most_in_layers(int layers) const {
+  const int layer = dims_[0] * dims_[1];
+  int most = 0;
+  for (int z = 0; z + layers <= dims_[2] || z == 0; ++z)
+    most = std::max(most, cell_start_[std::min(dims_[2], z + layers) * layer] - cell_start_[z * layer]);
+  return most;
+}
+
 void SpatialHash::query_aabb(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const {
   for (int a = 0; a < 3; ++a)
     if (lo[a] > hi[a]) return;  // empty box (a NaN bound fails this test and is clamped below)
@@ -299,11 +307,23 @@ float candidate_reach2(double extent, double radius) {
   return static_cast<float>(reach * reach * (1 + 1e-6));
 }
 
-// Whether a staging area of `capacity` entries can hold build_candidate_rows_by_halves's
-// counts for n rows and some room for each thread.
-bool halves_fit(std::size_t capacity, Index n) {
+// Rows that build_candidate_rows_by_halves gives entries to while a thread scans one layer
+// of cells lie within the next kMaxReach layers: beyond this many bytes of them, its
+// scattered stores miss the core's cache, and testing each pair from both ends is faster.
+// Random lattices at the dam break's density (58 candidates a particle), 2 threads, this
+// host (1 MB of L2 a core): 24,000 particles (three layers' rows about 0.7 MB) 2.4 -> 2.0 ms a
+// build; 97,000 (1.7 MB) 9.7 -> 8.7-9.5; 1,000,000 (8.4 MB) 99-101 -> 103-114.
+constexpr std::size_t kHalvesWindowBytes = std::size_t{2} << 20;
+
+// Whether build_candidate_rows_by_halves suits a build of n rows from `hash`: a staging area
+// of `capacity` entries holds its counts and some room for each thread, and the rows it
+// writes while scanning a layer (their size guessed from the staging area's) stay within
+// kHalvesWindowBytes.
+bool halves_fit(const SpatialHash& hash, std::size_t capacity, Index n) {
   const std::size_t threads = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
-  return capacity >= threads * (static_cast<std::size_t>(n) + 1024);
+  if (n == 0 || capacity < threads * (static_cast<std::size_t>(n) + 1024)) return false;
+  const std::size_t window = static_cast<std::size_t>(hash.most_in_layers(SpatialHash::kMaxReach + 1));
+  return window * (capacity / static_cast<std::size_t>(n)) * sizeof(Index) <= kHalvesWindowBytes;
 }
 
 // Inside an OpenMP parallel region (its threads share the work): the positions of the
@@ -523,7 +543,7 @@ void build_rows(const SpatialHash& hash, const std::vector<Vec3>& positions, Rea
   // some room. The exact scans, and a candidate scan with far particles or without such a
   // staging area (the first build: counts and entries in blocks of their own raised its
   // peak resident memory by 25 bytes a particle), test each pair from both ends (below).
-  if (floats && !far_particles && staging && halves_fit(staging->capacity(), n)) {
+  if (floats && !far_particles && staging && halves_fit(hash, staging->capacity(), n)) {
     build_candidate_rows_by_halves(hash, positions, radius, out, *staging);
     return;
   }

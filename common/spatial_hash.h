@@ -173,6 +173,10 @@ class SpatialHash {
   // of the particles inside the box), in the deterministic order above.
   void query_aabb(const Vec3& lo, const Vec3& hi, std::vector<Index>& out) const;
 
+  // The most particles in any `layers` consecutive z-layers of cells (all of them where the
+  // grid has fewer layers).
+  Index most_in_layers(int layers) const;
+
   const std::array<int, 3>& dims() const { return dims_; }
   Real cell_size() const { return cell_size_; }
   const Vec3& origin() const { return lo_; }

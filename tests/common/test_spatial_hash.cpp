@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -446,6 +447,23 @@ TEST(SpatialHash, CandidateListOutsideTheGrid) {
   x.push_back(x[7]);
   x.push_back(Vec3(std::numeric_limits<Real>::quiet_NaN(), 0.5, 0.5));
   expect_candidates_hold_the_exact_rows(lo, hi, 0.1, 0.1, x);
+}
+
+// most_in_layers: the fullest run of consecutive z-layers of cells (which decides whether a
+// candidate build tests each pair from one end).
+TEST(SpatialHash, MostInLayersCountsTheFullestRunOfLayers) {
+  SpatialHash hash;
+  hash.configure(Vec3::Zero(), Vec3::Constant(5), 1);  // 5 layers of cells
+  std::vector<Vec3> x;
+  const std::array<int, 5> in_layer = {3, 1, 0, 5, 0};
+  for (int z = 0; z < 5; ++z)
+    for (int k = 0; k < in_layer[z]; ++k) x.push_back(Vec3(0.5 + 0.7 * k, 2.5, z + 0.5));
+  hash.build(x);
+  EXPECT_EQ(hash.most_in_layers(1), 5);
+  EXPECT_EQ(hash.most_in_layers(2), 5);
+  EXPECT_EQ(hash.most_in_layers(3), 6);  // layers 1 to 3
+  EXPECT_EQ(hash.most_in_layers(5), 9);
+  EXPECT_EQ(hash.most_in_layers(8), 9);  // (more layers than the grid has)
 }
 
 // Tested from one end, a candidate build keeps each thread's counts and found entries in
