@@ -6,6 +6,9 @@
 #include <limits>
 
 #include <omp.h>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace sph {
 
@@ -311,6 +314,7 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
   // Each suspect cell against the cells within two of it (a pair of suspects once, from the
   // lower of the two).
   const int dx = dims_[0], dy = dims_[1], dz = dims_[2];
+  const Real reach = radius * (1 + kSlack);  // (as cells_clear)
   std::atomic<bool> missed{false};
   const Index suspects = static_cast<Index>(suspects_.size());
 #pragma omp parallel for schedule(dynamic, 4) if (suspects > 8)
@@ -319,17 +323,68 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
     const int a = suspects_[s];
     const int ax = a % dx, ay = (a / dx) % dy, az = a / (dx * dy);
     const CellBox& box_a = cell_box_[a];
+    // The cell pairs that neither bound clears: a's particles against b's, one by one.
+    const auto test = [&](int b) {
+      if (!is_suspect_[b]) return true;  // (a cell that is no suspect clears its pairs)
+      return particles_hold(a, b, built_at, positions, radius, candidate_radius);
+    };
+    bool held = true;
+#if defined(__AVX2__)
+    // The half window row by row along x (each row's cells are consecutive in box_), four
+    // cells at a time: cells_clear's bound in lanes.
+    const __m256d lo_a[3] = {_mm256_set1_pd(box_a.lo[0]), _mm256_set1_pd(box_a.lo[1]), _mm256_set1_pd(box_a.lo[2])};
+    const __m256d hi_a[3] = {_mm256_set1_pd(box_a.hi[0]), _mm256_set1_pd(box_a.hi[1]), _mm256_set1_pd(box_a.hi[2])};
+    for (int oz = 0; oz <= 2 && held; ++oz)
+      for (int oy = oz == 0 ? 0 : -2; oy <= 2 && held; ++oy) {
+        const int by = ay + oy, bz = az + oz;
+        if (by < 0 || by >= dy || bz >= dz) continue;
+        const int row = (bz * dy + by) * dx;
+        for (int ox0 = oz == 0 && oy == 0 ? 0 : -2; ox0 <= 2 && held; ox0 += 4) {
+          const __m256i ox = _mm256_add_epi64(_mm256_set1_epi64x(ox0), _mm256_setr_epi64x(0, 1, 2, 3));
+          const __m256i bx = _mm256_add_epi64(_mm256_set1_epi64x(ax), ox);
+          // Lanes in the window (ox <= 2) and in the grid (0 <= bx < dx).
+          const __m256i inside = _mm256_andnot_si256(
+              _mm256_or_si256(_mm256_cmpgt_epi64(ox, _mm256_set1_epi64x(2)),
+                              _mm256_or_si256(_mm256_cmpgt_epi64(_mm256_setzero_si256(), bx),
+                                              _mm256_cmpgt_epi64(bx, _mm256_set1_epi64x(dx - 1)))),
+              _mm256_set1_epi64x(-1));
+          const int lanes = _mm256_movemask_pd(_mm256_castsi256_pd(inside));
+          if (lanes == 0) continue;
+          const __m256i b = _mm256_add_epi64(_mm256_set1_epi64x(row), bx);  // (lanes outside: not read)
+          const __m256d oxd = _mm256_setr_pd(ox0, ox0 + 1, ox0 + 2, ox0 + 3);
+          const __m256d o[3] = {oxd, _mm256_set1_pd(oy), _mm256_set1_pd(oz)};
+          __m256d approach2 = _mm256_setzero_pd(), gap2 = _mm256_setzero_pd();
+          for (int k = 0; k < 3; ++k) {
+            const __m256d zero = _mm256_setzero_pd(), none = _mm256_set1_pd(-kInf);
+            const __m256d lo_b = _mm256_mask_i64gather_pd(zero, box_[k].data(), b, _mm256_castsi256_pd(inside), 8);
+            const __m256d hi_b = _mm256_mask_i64gather_pd(zero, box_[k + 3].data(), b, _mm256_castsi256_pd(inside), 8);
+            // As cells_clear: b above a (o >= 0) closes by hi_a - lo_b, below (o <= 0) by hi_b - lo_a.
+            const __m256d above = _mm256_blendv_pd(none, _mm256_sub_pd(hi_a[k], lo_b), _mm256_cmp_pd(o[k], zero, _CMP_GE_OQ));
+            const __m256d below = _mm256_blendv_pd(none, _mm256_sub_pd(hi_b, lo_a[k]), _mm256_cmp_pd(o[k], zero, _CMP_LE_OQ));
+            const __m256d approach = _mm256_max_pd(_mm256_max_pd(above, below), zero);
+            approach2 = _mm256_add_pd(approach2, _mm256_mul_pd(approach, approach));
+            const __m256d steps = _mm256_sub_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), o[k]), _mm256_set1_pd(1));
+            const __m256d gap = _mm256_sub_pd(_mm256_mul_pd(steps, _mm256_set1_pd(candidate_radius)), approach);
+            gap2 = _mm256_add_pd(gap2, _mm256_and_pd(_mm256_mul_pd(gap, gap), _mm256_cmp_pd(gap, zero, _CMP_GT_OQ)));
+          }
+          const __m256d clear = _mm256_or_pd(_mm256_cmp_pd(approach2, _mm256_set1_pd(skin * skin), _CMP_LT_OQ),
+                                             _mm256_cmp_pd(gap2, _mm256_set1_pd(reach * reach), _CMP_GE_OQ));
+          for (int open = lanes & ~_mm256_movemask_pd(clear); open != 0 && held; open &= open - 1)
+            held = test(row + ax + ox0 + __builtin_ctz(static_cast<unsigned>(open)));
+        }
+      }
+#else
     for (const std::array<int, 3>& o : kHalfWindow.offset) {
       const int bx = ax + o[0], by = ay + o[1], bz = az + o[2];
       if (bx < 0 || by < 0 || bz < 0 || bx >= dx || by >= dy || bz >= dz) continue;
       const int b = cell(bx, by, bz);
-      if (!is_suspect_[b]) continue;  // (a cell that is no suspect clears its pairs)
-      if (cells_clear(box_a, cell_box_[b], o, radius, candidate_radius)) continue;
-      if (!particles_hold(a, b, built_at, positions, radius, candidate_radius)) {
-        missed.store(true, std::memory_order_relaxed);
+      if (!cells_clear(box_a, cell_box_[b], o, radius, candidate_radius) && !test(b)) {
+        held = false;
         break;
       }
     }
+#endif
+    if (!held) missed.store(true, std::memory_order_relaxed);
   }
   return !missed.load();
 }

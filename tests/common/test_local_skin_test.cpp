@@ -93,6 +93,30 @@ TEST(LocalSkinTest, ASqueezedSlabAsksForARebuild) {
   }
 }
 
+// A pair about two cells apart (no candidate) closing in along each axis and along
+// diagonals that reach the cells beside and below (the window's offsets of every sign):
+// the cells' bound may clear such a pair only while the gap left between their cells
+// stays at least the radius. Just past the radius apart the candidates hold; just within
+// it they do not (a bound that cleared on a gap 0.7 radii wide said they did). Particle 0
+// stays at the origin; 1 sits 0.99 candidate radii out along the direction, 2 at 2.01, and
+// 2 moves to `distance` from 1.
+TEST(LocalSkinTest, APairTwoCellsApartClosingInIsFound) {
+  const std::vector<Vec3> directions = {Vec3(1, 0, 0),  Vec3(0, 1, 0),  Vec3(0, 0, 1),  Vec3(-1, 0, 0),
+                                        Vec3(0, 0, -1), Vec3(-1, 1, 0), Vec3(1, -1, 1), Vec3(-1, -1, 1)};
+  for (const Vec3& direction : directions)
+    for (const Real distance : {0.99 * kRadius, 1.01 * kRadius}) {
+        const Vec3 e = direction.normalized();
+        const std::vector<Vec3> x0 = {Vec3::Zero(), 0.99 * kCandidate * e, 2.01 * kCandidate * e};
+        std::vector<Vec3> x = x0;
+        x[2] = x[1] + distance * e;
+        ASSERT_EQ(a_non_candidate_came_within_radius(x0, x), distance < kRadius);
+        LocalSkinTest test;
+        test.prepare(x0, kCandidate);
+        EXPECT_EQ(test.holds(x0, x, kRadius, kCandidate), distance > kRadius)
+            << "direction " << direction.transpose() << ", distance " << distance;
+    }
+}
+
 // Random motions of many sizes, smooth and rough, with and without a rift: whenever the
 // test says the candidates hold, no pair that was no candidate is within the radius
 // (checked against every pair), with one thread and with two alike. The trials are built so
