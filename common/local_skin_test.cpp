@@ -332,8 +332,8 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
 #if defined(__AVX2__)
     // The half window row by row along x (each row's cells are consecutive in box_), four
     // cells at a time: cells_clear's bound in lanes.
-    const __m256d lo_a[3] = {_mm256_set1_pd(box_a.lo[0]), _mm256_set1_pd(box_a.lo[1]), _mm256_set1_pd(box_a.lo[2])};
-    const __m256d hi_a[3] = {_mm256_set1_pd(box_a.hi[0]), _mm256_set1_pd(box_a.hi[1]), _mm256_set1_pd(box_a.hi[2])};
+    __m256d lo_a[3], hi_a[3];
+    for (int k = 0; k < 3; ++k) lo_a[k] = _mm256_set1_pd(box_a.lo[k]), hi_a[k] = _mm256_set1_pd(box_a.hi[k]);
     for (int oz = 0; oz <= 2 && held; ++oz)
       for (int oy = oz == 0 ? 0 : -2; oy <= 2 && held; ++oy) {
         const int by = ay + oy, bz = az + oz;
@@ -356,11 +356,14 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
           __m256d approach2 = _mm256_setzero_pd(), gap2 = _mm256_setzero_pd();
           for (int k = 0; k < 3; ++k) {
             const __m256d zero = _mm256_setzero_pd(), none = _mm256_set1_pd(-kInf);
-            const __m256d lo_b = _mm256_mask_i64gather_pd(zero, box_[k].data(), b, _mm256_castsi256_pd(inside), 8);
-            const __m256d hi_b = _mm256_mask_i64gather_pd(zero, box_[k + 3].data(), b, _mm256_castsi256_pd(inside), 8);
-            // As cells_clear: b above a (o >= 0) closes by hi_a - lo_b, below (o <= 0) by hi_b - lo_a.
-            const __m256d above = _mm256_blendv_pd(none, _mm256_sub_pd(hi_a[k], lo_b), _mm256_cmp_pd(o[k], zero, _CMP_GE_OQ));
-            const __m256d below = _mm256_blendv_pd(none, _mm256_sub_pd(hi_b, lo_a[k]), _mm256_cmp_pd(o[k], zero, _CMP_LE_OQ));
+            const __m256d in = _mm256_castsi256_pd(inside);
+            const __m256d lo_b = _mm256_mask_i64gather_pd(zero, box_[k].data(), b, in, 8);
+            const __m256d hi_b = _mm256_mask_i64gather_pd(zero, box_[k + 3].data(), b, in, 8);
+            // As cells_clear: b above a (o >= 0) closes by hi_a - lo_b, below (o <= 0) by
+            // hi_b - lo_a, on the same layer by either.
+            const __m256d up = _mm256_cmp_pd(o[k], zero, _CMP_GE_OQ), down = _mm256_cmp_pd(o[k], zero, _CMP_LE_OQ);
+            const __m256d above = _mm256_blendv_pd(none, _mm256_sub_pd(hi_a[k], lo_b), up);
+            const __m256d below = _mm256_blendv_pd(none, _mm256_sub_pd(hi_b, lo_a[k]), down);
             const __m256d approach = _mm256_max_pd(_mm256_max_pd(above, below), zero);
             approach2 = _mm256_add_pd(approach2, _mm256_mul_pd(approach, approach));
             const __m256d steps = _mm256_sub_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), o[k]), _mm256_set1_pd(1));

@@ -363,9 +363,9 @@ void gather_in_hash_order(const SpatialHash& hash, const std::vector<Vec3>& posi
 // build_rows sizes them (floats, no far particles); `staging` holds the counts
 // (halves_fit) and then, in equal parts, each thread's found entries (the filtered rows'
 // storage: about twice what they need), or where a thread outgrows its part, its block
-// for this build. The 24k tear's rebuild at 2
-// threads: the scan 2.2 -> 1.4 ms, and placing the given entries 0.7 (the full scan's rows
-// were copied into place in 0.2-0.25): about 2.6 -> 2.4 ms in all.
+// for this build. The 24k tear's rebuild at 2 threads: the scan 2.2 -> 1.4 ms, and placing
+// the given entries 0.7 (the full scan's rows were copied into place in 0.2-0.25): about
+// 2.6 -> 2.4 ms in all.
 void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<Vec3>& positions, Real radius,
                                     NeighbourList& out, std::vector<Index>& staging) {
   const Index n = static_cast<Index>(positions.size());
@@ -411,7 +411,7 @@ void build_candidate_rows_by_halves(const SpatialHash& hash, const std::vector<V
       int slots = 0;
       const int row_count = hash.candidate_rows_within<true>(positions[i], radius, rows, &slots, k);
       const std::size_t need = used + 1 + static_cast<std::size_t>(slots) + kPad;
-      if (need > room) {  // outgrown (or no staging): to the thread's block
+      if (need > room) {  // outgrown its part of the staging area (or its block): to the block
         // (Sized to what is needed: the vector's capacity grows geometrically, but only the
         // entries resize sets are touched, and so resident.)
         const bool from_staging = found != block.index.data();

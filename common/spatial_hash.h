@@ -107,7 +107,8 @@ class SpatialHash {
   // `slot`, which must be p's own slot in the hash (a particle that the hash was built
   // with): p's own row of cells from slot + 1, and the rows after it.
   template <bool kLaterOnly = false>
-  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows, int* slots = nullptr, int slot = -1) const {
+  int candidate_rows_within(const Vec3& p, Real radius, CandidateRows& rows, int* slots = nullptr,
+                            int slot = -1) const {
     const auto c = cell_coords(p);
     const Real radius2 = radius * radius;
     const int reach = reach_for(radius);
