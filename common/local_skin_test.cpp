@@ -30,8 +30,9 @@ void grow(std::vector<T>& v, std::size_t n) {
   v.resize(n);
 }
 
+#if !defined(__AVX2__)
 // The cells within two of a cell that follow it in the grid's order (itself included): each
-// pair of cells once.
+// pair of cells once. (The AVX2 path walks the same window row by row.)
 struct HalfWindow {
   std::array<std::array<int, 3>, 63> offset{};
   constexpr HalfWindow() {
@@ -43,6 +44,7 @@ struct HalfWindow {
   }
 };
 constexpr HalfWindow kHalfWindow;
+#endif
 
 template <bool kLo>
 inline Real pick(Real a, Real b) {
@@ -314,7 +316,9 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
   // Each suspect cell against the cells within two of it (a pair of suspects once, from the
   // lower of the two).
   const int dx = dims_[0], dy = dims_[1], dz = dims_[2];
+#if defined(__AVX2__)
   const Real reach = radius * (1 + kSlack);  // (as cells_clear)
+#endif
   std::atomic<bool> missed{false};
   const Index suspects = static_cast<Index>(suspects_.size());
 #pragma omp parallel for schedule(dynamic, 4) if (suspects > 8)
