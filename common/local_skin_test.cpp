@@ -327,11 +327,6 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
     const int a = suspects_[s];
     const int ax = a % dx, ay = (a / dx) % dy, az = a / (dx * dy);
     const CellBox& box_a = cell_box_[a];
-    // The cell pairs that neither bound clears: a's particles against b's, one by one.
-    const auto test = [&](int b) {
-      if (!is_suspect_[b]) return true;  // (a cell that is no suspect clears its pairs)
-      return particles_hold(a, b, built_at, positions, radius, candidate_radius);
-    };
     bool held = true;
 #if defined(__AVX2__)
     // The half window row by row along x (each row's cells are consecutive in box_), four
@@ -357,10 +352,10 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
           const __m256i b = _mm256_add_epi64(_mm256_set1_epi64x(row), bx);  // (lanes outside: not read)
           const __m256d oxd = _mm256_setr_pd(ox0, ox0 + 1, ox0 + 2, ox0 + 3);
           const __m256d o[3] = {oxd, _mm256_set1_pd(oy), _mm256_set1_pd(oz)};
-          __m256d approach2 = _mm256_setzero_pd(), gap2 = _mm256_setzero_pd();
+          const __m256d zero = _mm256_setzero_pd(), none = _mm256_set1_pd(-kInf);
+          const __m256d in = _mm256_castsi256_pd(inside);
+          __m256d approach2 = zero, gap2 = zero;
           for (int k = 0; k < 3; ++k) {
-            const __m256d zero = _mm256_setzero_pd(), none = _mm256_set1_pd(-kInf);
-            const __m256d in = _mm256_castsi256_pd(inside);
             const __m256d lo_b = _mm256_mask_i64gather_pd(zero, box_[k].data(), b, in, 8);
             const __m256d hi_b = _mm256_mask_i64gather_pd(zero, box_[k + 3].data(), b, in, 8);
             // As cells_clear: b above a (o >= 0) closes by hi_a - lo_b, below (o <= 0) by
@@ -376,8 +371,12 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
           }
           const __m256d clear = _mm256_or_pd(_mm256_cmp_pd(approach2, _mm256_set1_pd(skin * skin), _CMP_LT_OQ),
                                              _mm256_cmp_pd(gap2, _mm256_set1_pd(reach * reach), _CMP_GE_OQ));
-          for (int open = lanes & ~_mm256_movemask_pd(clear); open != 0 && held; open &= open - 1)
-            held = test(row + ax + ox0 + __builtin_ctz(static_cast<unsigned>(open)));
+          // The cells that the bound does not clear: their particle pairs one by one (a cell
+          // that is no suspect clears its pairs).
+          for (int open = lanes & ~_mm256_movemask_pd(clear); open != 0 && held; open &= open - 1) {
+            const int b = row + ax + ox0 + __builtin_ctz(static_cast<unsigned>(open));
+            held = !is_suspect_[b] || particles_hold(a, b, built_at, positions, radius, candidate_radius);
+          }
         }
       }
 #else
@@ -385,7 +384,9 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
       const int bx = ax + o[0], by = ay + o[1], bz = az + o[2];
       if (bx < 0 || by < 0 || bz < 0 || bx >= dx || by >= dy || bz >= dz) continue;
       const int b = cell(bx, by, bz);
-      if (!cells_clear(box_a, cell_box_[b], o, radius, candidate_radius) && !test(b)) {
+      if (!is_suspect_[b]) continue;  // (a cell that is no suspect clears its pairs)
+      if (cells_clear(box_a, cell_box_[b], o, radius, candidate_radius)) continue;
+      if (!particles_hold(a, b, built_at, positions, radius, candidate_radius)) {
         held = false;
         break;
       }

@@ -40,7 +40,8 @@ class LocalSkinTest {
     Real lo[3], hi[3];  // of the cell's particles' displacements
   };
   // Whether the boxes of cells a and b (b = a + offset) alone show that no pair of theirs
-  // that was no candidate is within radius.
+  // that was no candidate is within radius. (With AVX2, holds() computes this bound four
+  // cells at a time, with the same operations: a change here goes there too.)
   static bool cells_clear(const CellBox& a, const CellBox& b, const std::array<int, 3>& offset, Real radius,
                           Real candidate_radius);
   // Whether no pair of particles of cells a and b that was no candidate is within radius.

@@ -105,15 +105,15 @@ TEST(LocalSkinTest, APairTwoCellsApartClosingInIsFound) {
                                         Vec3(0, 0, -1), Vec3(-1, 1, 0), Vec3(1, -1, 1), Vec3(-1, -1, 1)};
   for (const Vec3& direction : directions)
     for (const Real distance : {0.99 * kRadius, 1.01 * kRadius}) {
-        const Vec3 e = direction.normalized();
-        const std::vector<Vec3> x0 = {Vec3::Zero(), 0.99 * kCandidate * e, 2.01 * kCandidate * e};
-        std::vector<Vec3> x = x0;
-        x[2] = x[1] + distance * e;
-        ASSERT_EQ(a_non_candidate_came_within_radius(x0, x), distance < kRadius);
-        LocalSkinTest test;
-        test.prepare(x0, kCandidate);
-        EXPECT_EQ(test.holds(x0, x, kRadius, kCandidate), distance > kRadius)
-            << "direction " << direction.transpose() << ", distance " << distance;
+      const Vec3 e = direction.normalized();
+      const std::vector<Vec3> x0 = {Vec3::Zero(), 0.99 * kCandidate * e, 2.01 * kCandidate * e};
+      std::vector<Vec3> x = x0;
+      x[2] = x[1] + distance * e;
+      ASSERT_EQ(a_non_candidate_came_within_radius(x0, x), distance < kRadius);
+      LocalSkinTest test;
+      test.prepare(x0, kCandidate);
+      EXPECT_EQ(test.holds(x0, x, kRadius, kCandidate), distance > kRadius)
+          << "direction " << direction.transpose() << ", distance " << distance;
     }
 }
 

@@ -470,7 +470,9 @@ TEST(SpatialHash, MostInLayersCountsTheFullestRunOfLayers) {
 // the staging area: the same rows where the threads' entries outgrow their parts after a
 // few dozen particles (and move to blocks of their own for the build) as where it holds
 // everything. A staging area too small for the counts, or none, gives the rows tested from
-// both ends.
+// both ends. (The cloud's three fullest layers of rows take about 1.6 MB with the roomy
+// area's guess, under the 2 MB up to which a build tests from one end: dropping the
+// entries found before an overflow fails this.)
 TEST(SpatialHash, CandidateListIsTheSameWhateverItsStagingHolds) {
   const CubeCloud cloud(33);
   const int saved = omp_get_max_threads();
