@@ -1,6 +1,7 @@
 #include "runner/bench_report.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -226,7 +227,11 @@ Summary summarise(const std::vector<CaseResult>& results) {
       for (const CaseRun& b : off->runs)
         if (a.threads == b.threads && b.step_ms.median > 0) {
           const double with = a.step_ms.median, without = b.step_ms.median;
-          out.tearing.push_back({a.threads, with, without, with / without - 1});
+          const PhaseMs &pa = a.phase_ms, &pb = b.phase_ms;
+          const PhaseMs phases{pa.hash - pb.hash,       pa.density - pb.density,     pa.state - pb.state,
+                               pa.topology - pb.topology, pa.forces - pb.forces, pa.integrate - pb.integrate,
+                               pa.emit - pb.emit};
+          out.tearing.push_back({a.threads, with, without, with / without - 1, a.step_ms.mean - b.step_ms.mean, phases});
         }
   // Per thread count, in the order first met.
   std::vector<int> threads;
@@ -256,6 +261,31 @@ Summary summarise(const std::vector<CaseResult>& results) {
   return out;
 }
 
+namespace {
+// "With tearing the mean step (rebuild steps included) changes by +1.53 ms: forces +0.44,
+// hash +0.40, ... (the phases' means)": the phases largest first, those under 5 us left out
+// (the clock's noise).
+std::string phases_added_text(const Summary::Tearing& t) {
+  const PhaseMs& d = t.phases_added_ms;
+  std::vector<std::pair<double, const char*>> phases = {
+      {d.forces, "forces"},     {d.hash, "hash"},           {d.state, "state"}, {d.topology, "topology"},
+      {d.density, "density"}, {d.integrate, "integrate"}, {d.emit, "emit"}};
+  std::stable_sort(phases.begin(), phases.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  char part[96];
+  std::snprintf(part, sizeof part, "With tearing the mean step (rebuild steps included) changes by %+.2f ms:",
+                t.mean_added_ms);
+  std::string out = part;
+  const char* separator = " ";
+  for (const auto& [ms, name] : phases) {
+    if (std::abs(ms) < 0.005) continue;
+    std::snprintf(part, sizeof part, "%s%s %+.2f", separator, name, ms);
+    out += part;
+    separator = ", ";
+  }
+  return out + " (the phases' means).";
+}
+}  // namespace
+
 std::string format_summary(const Summary& summary) {
   std::string out;
   char line[256];
@@ -265,6 +295,7 @@ std::string format_summary(const Summary& summary) {
                   "Tearing adds %.0f%% to the step at %s (%s %s ms against %s ms without; medians).\n", 100 * t.added,
                   threads_text(t.threads).c_str(), kTearingOnCase, ms_text(t.on_ms).c_str(), ms_text(t.off_ms).c_str());
     out += line;
+    out += phases_added_text(t) + "\n";
   }
   for (const Summary::Sweep& s : summary.sweep) {
     std::snprintf(line, sizeof line, "The sweep at %s: %.0f to %.0f ns per particle-step (%.2fx).\n",
@@ -329,7 +360,12 @@ nlohmann::json bench_json(const std::vector<CaseResult>& results, const nlohmann
   const Summary summary = summarise(results);
   nlohmann::json tearing = nlohmann::json::array(), sweep = nlohmann::json::array(), speedup = nlohmann::json::array();
   for (const auto& t : summary.tearing)
-    tearing.push_back({{"threads", t.threads}, {"on_ms", t.on_ms}, {"off_ms", t.off_ms}, {"added", t.added}});
+    tearing.push_back({{"threads", t.threads},
+                       {"on_ms", t.on_ms},
+                       {"off_ms", t.off_ms},
+                       {"added", t.added},
+                       {"mean_added_ms", t.mean_added_ms},
+                       {"phases_added_ms", t.phases_added_ms}});
   for (const auto& w : summary.sweep)
     sweep.push_back({{"threads", w.threads}, {"min_ns", w.min_ns}, {"max_ns", w.max_ns}, {"ratio", w.ratio}});
   for (const auto& x : summary.speedup)

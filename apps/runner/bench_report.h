@@ -47,12 +47,16 @@ std::string format_table(const std::vector<CaseResult>& results);
 std::string format_memory_table(const std::vector<CaseResult>& results);
 
 // What the table adds up to, where its cases ran: what tearing adds to the step
-// (kTearingOnCase against kTearingOffCase, medians), how far the sweep's cost per
+// (kTearingOnCase against kTearingOffCase, medians; and which phases' means it adds to), how far the sweep's cost per
 // particle-step spreads, and the smallest and largest speed-up, per thread count.
 struct Summary {
   struct Tearing {
     int threads;
     double on_ms, off_ms, added;  // added = on / off - 1
+    // Where the difference goes: the mean steps' (with rebuilds) and each phase's mean, with
+    // tearing less without.
+    double mean_added_ms;
+    PhaseMs phases_added_ms;
   };
   struct Sweep {
     int threads;

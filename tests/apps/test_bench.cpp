@@ -5,6 +5,7 @@
 // builds. Bad options exit 2.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -201,6 +202,22 @@ TEST(Bench, TheSummaryIsWhatTheCasesFiguresGive) {
     EXPECT_DOUBLE_EQ(t["on_ms"].get<double>(), on);
     EXPECT_DOUBLE_EQ(t["off_ms"].get<double>(), off);
     EXPECT_NEAR(t["added"].get<double>(), on / off - 1, 1e-12);
+    // Where the mean step's difference goes: each phase's mean with tearing less without,
+    // and those plus the difference of the steps' own bookkeeping make up the whole of it.
+    const json &run_on = runs[bench::kTearingOnCase][threads], &run_off = runs[bench::kTearingOffCase][threads];
+    const double mean_added = run_on["ms_per_step_mean"].get<double>() - run_off["ms_per_step_mean"].get<double>();
+    EXPECT_DOUBLE_EQ(t["mean_added_ms"].get<double>(), mean_added);
+    double phases = 0;
+    for (const char* phase : {"hash", "density", "state", "topology", "forces", "integrate", "emit"}) {
+      const double added = t["phases_added_ms"][phase].get<double>();
+      EXPECT_DOUBLE_EQ(added, run_on["phase_ms_per_step"][phase].get<double>() -
+                                  run_off["phase_ms_per_step"][phase].get<double>())
+          << phase;
+      phases += added;
+    }
+    EXPECT_GT(t["phases_added_ms"]["topology"].get<double>(), 0);  // the tearing pass runs only with tearing
+    const double other = run_on["other_ms_per_step"].get<double>() - run_off["other_ms_per_step"].get<double>();
+    EXPECT_NEAR(phases + other, mean_added, 1e-9 * std::abs(mean_added) + 1e-12);
   }
   ASSERT_EQ(summary["sweep"].size(), 2u);
   for (const auto& w : summary["sweep"]) {
@@ -228,12 +245,17 @@ TEST(Bench, TheSummaryIsWhatTheCasesFiguresGive) {
   std::snprintf(line, sizeof line, "Tearing adds %.0f%% to the step at 2 threads",
                 100 * summary["tearing"][1]["added"].get<double>());
   EXPECT_NE(r.out.find(line), std::string::npos) << r.out;
+  std::snprintf(line, sizeof line, "With tearing the mean step (rebuild steps included) changes by %+.2f ms: ",
+                summary["tearing"][1]["mean_added_ms"].get<double>());
+  EXPECT_NE(r.out.find(line), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" (the phases' means).\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("The sweep at 1 thread: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Speed-up at 2 threads: "), std::string::npos) << r.out;
   // A run of one case and thread count has nothing to sum up.
   const auto one = run_sph("bench --quick --cases 'scaling/10k$' --threads 2 --steps 3");
   ASSERT_EQ(one.exit_code, 0) << one.out;
   EXPECT_EQ(one.out.find("Tearing adds"), std::string::npos) << one.out;
+  EXPECT_EQ(one.out.find("With tearing the mean step"), std::string::npos) << one.out;
   EXPECT_EQ(one.out.find("The sweep"), std::string::npos) << one.out;
   EXPECT_EQ(one.out.find("Speed-up at"), std::string::npos) << one.out;
 }
