@@ -47,8 +47,9 @@ std::string format_table(const std::vector<CaseResult>& results);
 std::string format_memory_table(const std::vector<CaseResult>& results);
 
 // What the table adds up to, where its cases ran: what tearing adds to the step
-// (kTearingOnCase against kTearingOffCase, medians; and which phases' means it adds to), how far the sweep's cost per
-// particle-step spreads, and the smallest and largest speed-up, per thread count.
+// (kTearingOnCase against kTearingOffCase, medians) and to each phase's mean, how far the
+// sweep's cost per particle-step spreads, and the smallest and largest speed-up, per thread
+// count.
 struct Summary {
   struct Tearing {
     int threads;
