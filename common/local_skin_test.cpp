@@ -22,6 +22,15 @@ constexpr double kSlack = 1e-9;
 constexpr double kCellWidening = 1e-6;
 constexpr Real kInf = std::numeric_limits<Real>::infinity();
 
+// What the cell bounds compare with: the skin (candidate_radius - radius) and the radius,
+// each moved by kSlack to the safe side (the bounds' rounding).
+struct BoundRadii {
+  Real skin, reach;
+};
+inline BoundRadii bound_radii(Real radius, Real candidate_radius) {
+  return {(candidate_radius - radius) * (1 - kSlack), radius * (1 + kSlack)};
+}
+
 // Grows v to n elements, leaving half as much again spare when it must allocate, so that a
 // grid that grows a little from rebuild to rebuild does not allocate at each one.
 template <class T>
@@ -189,8 +198,7 @@ inline bool LocalSkinTest::cells_clear(const CellBox& a, const CellBox& b, const
   // side of a, only a negative D_k brings them closer; on the same layer, either sign.
   // With built separation X (|X| > candidate radius for a non-candidate), the current one
   // is at least |X| - |approach| (componentwise), and at least the cells' gap less it.
-  const Real skin = (candidate_radius - radius) * (1 - kSlack);
-  const Real reach = radius * (1 + kSlack);
+  const auto [skin, reach] = bound_radii(radius, candidate_radius);
   Real approach2 = 0, gap2 = 0;
   for (int k = 0; k < 3; ++k) {
     const Real lo_a = a.lo[k], hi_a = a.hi[k], lo_b = b.lo[k], hi_b = b.hi[k];
@@ -292,7 +300,7 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
       merge_by_side<false>(box_[k].data(), k - 3, dims_, w0.data(), w1.data(), side);
     }
   }
-  const Real skin = (candidate_radius - radius) * (1 - kSlack);
+  const auto [skin, reach] = bound_radii(radius, candidate_radius);
   suspects_.clear();
   for (int c = 0; c < count; ++c) {
     bool suspect = false;
@@ -317,7 +325,12 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
   // lower of the two).
   const int dx = dims_[0], dy = dims_[1], dz = dims_[2];
 #if defined(__AVX2__)
-  const Real reach = radius * (1 + kSlack);  // (as cells_clear)
+  // (cells_clear's thresholds, in lanes.)
+  const __m256d zero = _mm256_setzero_pd(), none = _mm256_set1_pd(-kInf), sign = _mm256_set1_pd(-0.0);
+  const __m256d one = _mm256_set1_pd(1), cr = _mm256_set1_pd(candidate_radius);
+  const __m256d skin2 = _mm256_set1_pd(skin * skin), reach2 = _mm256_set1_pd(reach * reach);
+#else
+  (void)reach;  // (cells_clear takes the same from bound_radii)
 #endif
   std::atomic<bool> missed{false};
   const Index suspects = static_cast<Index>(suspects_.size());
@@ -352,7 +365,6 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
           const __m256i b = _mm256_add_epi64(_mm256_set1_epi64x(row), bx);  // (lanes outside: not read)
           const __m256d oxd = _mm256_setr_pd(ox0, ox0 + 1, ox0 + 2, ox0 + 3);
           const __m256d o[3] = {oxd, _mm256_set1_pd(oy), _mm256_set1_pd(oz)};
-          const __m256d zero = _mm256_setzero_pd(), none = _mm256_set1_pd(-kInf);
           const __m256d in = _mm256_castsi256_pd(inside);
           __m256d approach2 = zero, gap2 = zero;
           for (int k = 0; k < 3; ++k) {
@@ -365,12 +377,12 @@ bool LocalSkinTest::holds(const std::vector<Vec3>& built_at, const std::vector<V
             const __m256d below = _mm256_blendv_pd(none, _mm256_sub_pd(hi_b, lo_a[k]), down);
             const __m256d approach = _mm256_max_pd(_mm256_max_pd(above, below), zero);
             approach2 = _mm256_add_pd(approach2, _mm256_mul_pd(approach, approach));
-            const __m256d steps = _mm256_sub_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), o[k]), _mm256_set1_pd(1));
-            const __m256d gap = _mm256_sub_pd(_mm256_mul_pd(steps, _mm256_set1_pd(candidate_radius)), approach);
+            const __m256d steps = _mm256_sub_pd(_mm256_andnot_pd(sign, o[k]), one);
+            const __m256d gap = _mm256_sub_pd(_mm256_mul_pd(steps, cr), approach);
             gap2 = _mm256_add_pd(gap2, _mm256_and_pd(_mm256_mul_pd(gap, gap), _mm256_cmp_pd(gap, zero, _CMP_GT_OQ)));
           }
-          const __m256d clear = _mm256_or_pd(_mm256_cmp_pd(approach2, _mm256_set1_pd(skin * skin), _CMP_LT_OQ),
-                                             _mm256_cmp_pd(gap2, _mm256_set1_pd(reach * reach), _CMP_GE_OQ));
+          const __m256d clear =
+              _mm256_or_pd(_mm256_cmp_pd(approach2, skin2, _CMP_LT_OQ), _mm256_cmp_pd(gap2, reach2, _CMP_GE_OQ));
           // The cells that the bound does not clear: their particle pairs one by one (a cell
           // that is no suspect clears its pairs).
           for (int open = lanes & ~_mm256_movemask_pd(clear); open != 0 && held; open &= open - 1) {

@@ -26,6 +26,10 @@ StepSpread spread_of(std::vector<double> ms);
 struct PhaseMs {
   double hash = 0, density = 0, state = 0, topology = 0, forces = 0, integrate = 0, emit = 0;
   double sum() const { return hash + density + state + topology + forces + integrate + emit; }
+  PhaseMs operator-(const PhaseMs& o) const {  // phase by phase
+    return {hash - o.hash,         density - o.density, state - o.state, topology - o.topology,
+            forces - o.forces,     integrate - o.integrate, emit - o.emit};
+  }
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PhaseMs, hash, density, state, topology, forces, integrate, emit)
 

@@ -227,11 +227,8 @@ Summary summarise(const std::vector<CaseResult>& results) {
       for (const CaseRun& b : off->runs)
         if (a.threads == b.threads && b.step_ms.median > 0) {
           const double with = a.step_ms.median, without = b.step_ms.median;
-          const PhaseMs &pa = a.phase_ms, &pb = b.phase_ms;
-          const PhaseMs phases{pa.hash - pb.hash,       pa.density - pb.density,     pa.state - pb.state,
-                               pa.topology - pb.topology, pa.forces - pb.forces, pa.integrate - pb.integrate,
-                               pa.emit - pb.emit};
-          out.tearing.push_back({a.threads, with, without, with / without - 1, a.step_ms.mean - b.step_ms.mean, phases});
+          out.tearing.push_back({a.threads, with, without, with / without - 1, a.step_ms.mean - b.step_ms.mean,
+                                 a.phase_ms - b.phase_ms});
         }
   // Per thread count, in the order first met.
   std::vector<int> threads;
