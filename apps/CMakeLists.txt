@@ -52,6 +52,13 @@ endif()
 add_library(sph_openvdb INTERFACE)
 target_include_directories(sph_openvdb SYSTEM INTERFACE ${SPH_OPENVDB_INCLUDE_DIR})
 target_link_libraries(sph_openvdb INTERFACE ${SPH_OPENVDB_LIBRARY} TBB::tbb)
+# OpenVDB's headers convert Imath's half floats inline with F16C (x86-64-v3); built for an
+# instruction set without it (SPH_ARCH=x86-64), they read a table in libImath instead.
+# (Found directly: Debian's Imath CMake package names a Python module it does not ship.)
+find_library(SPH_IMATH_LIBRARY NAMES Imath-3_1 Imath)
+if(SPH_IMATH_LIBRARY)
+  target_link_libraries(sph_openvdb INTERFACE ${SPH_IMATH_LIBRARY})
+endif()
 add_library(sph_surface surface/particle_surface.cpp surface/run_info.cpp surface/surface_run.cpp)
 target_link_libraries(sph_surface PUBLIC sph_mesh PRIVATE sph_openvdb nlohmann_json::nlohmann_json
   $<BUILD_INTERFACE:sph_build_flags>)
