@@ -6,7 +6,7 @@ SCENE ?= scenes/default.json
 OUT   ?= out/default
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test test-all bench sanitize sanitize-unit fuzz ci-extra clean
+.PHONY: all deps configure build run test test-all test-portable bench sanitize sanitize-unit fuzz ci-extra clean
 
 all: build
 
@@ -34,6 +34,15 @@ test-all: build
 
 bench: build
 	./$(BUILD)/bench/sph_bench
+
+# The same tests in a build for CPUs without AVX2 (SPH_ARCH=x86-64, in build-portable/): the
+# scalar twins of the vector passes. The golden records are an x86-64-v3 build's bits, so
+# there the fluid and elastic records hold within a tolerance and the tearing ones are
+# skipped (tests/golden/README.md).
+test-portable: deps
+	cmake -S . -B build-portable -DCMAKE_BUILD_TYPE=Release -DSPH_ARCH=x86-64 -DSPH_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	cmake --build build-portable -j$(JOBS)
+	ctest --test-dir build-portable --output-on-failure -j2 -LE long
 
 # AddressSanitizer and UndefinedBehaviorSanitizer build of everything in build-asan/, then
 # the tests `make test` runs (docs/stability.md). Leaks inside Mesa and freeglut are not ours:
@@ -63,8 +72,8 @@ fuzz: deps
 	bash scripts/fuzz.sh $(FUZZ_SECONDS)
 
 # What .ci/run does after `make test` (issue: sanitizers, fuzzing; the extremes suite is in
-# `make test`).
-ci-extra: sanitize-unit fuzz
+# `make test`), and the build without AVX2.
+ci-extra: sanitize-unit fuzz test-portable
 
 clean:
-	rm -rf $(BUILD) build-asan build-fuzz out/default
+	rm -rf $(BUILD) build-asan build-fuzz build-portable out/default

@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
+#include <string_view>
 #include <nlohmann/json.hpp>
 
 #include "cli_helpers.h"
@@ -73,6 +75,17 @@ TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
   }
 }
 
+// The records are the bits of a build for kRecordsArch (CMake's SPH_ARCH default). A build for
+// another instruction set (SPH_ARCH=x86-64, without AVX2) runs the scalar passes, which sum
+// the same terms in another order. Its fluid and elastic runs must agree with the records
+// within kOtherArchTolerance of each column's largest magnitude plus kOtherArchFloor (SI
+// units; for the columns that are zero but for rounding, such as a body's elastic energy at
+// rest, 1e-32 to 1e-29 J). Its tearing runs are skipped: there a last bit moves a pair across
+// its break threshold, and the runs part.
+constexpr std::string_view kRecordsArch = "x86-64-v3";
+constexpr double kOtherArchTolerance = 1e-9, kOtherArchFloor = 1e-12;
+bool records_arch() { return std::string_view(SPH_ARCH_NAME) == kRecordsArch; }
+
 class GoldenScene : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
@@ -82,6 +95,10 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   const auto golden = nlohmann::json::parse(read_text(golden_path));
   const int steps = golden.at("steps").get<int>(), every = golden.at("every").get<int>();
   const int threads = golden.value("threads", 1);
+  const bool exact = records_arch();
+  if (!exact && scene.rfind("tearing/", 0) == 0)
+    GTEST_SKIP() << "the records are of an " << kRecordsArch << " build and this one targets '" << SPH_ARCH_NAME
+                 << "': a tear parts from them at the first pair whose last bit differs (tests/golden/README.md)";
 
   TempDir dir("golden_" + name);
   const auto r = run_sph("run " + source_path("scenes/" + scene + ".json") + " --out " + dir.str() +
@@ -103,6 +120,16 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   ASSERT_EQ(kept_names, columns.get<std::vector<std::string>>())
       << name << ": stats.csv columns differ from the golden record.\n" << kHowToRegenerate;
 
+  // Each column's scale for the comparison of another instruction set's run: its largest
+  // magnitude in the record.
+  std::vector<double> scale(kept.size(), 0);
+  for (const auto& want : rows)
+    for (std::size_t k = 0; k < kept.size(); ++k)
+      scale[k] = std::max(scale[k], std::abs(std::stod(want.at(k).get<std::string>())));
+  const auto same = [&](const std::string& got, const std::string& expected, std::size_t k) {
+    if (exact || got == expected) return got == expected;  // (also "nan" against "nan")
+    return std::abs(std::stod(got) - std::stod(expected)) <= kOtherArchTolerance * scale[k] + kOtherArchFloor;
+  };
   std::size_t row = 0, differences = 0;
   while (std::getline(in, line)) {
     const auto cells = split(line);
@@ -112,7 +139,7 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
     const auto& want = rows[row];
     for (std::size_t k = 0; k < kept.size(); ++k) {
       const std::string got = cells[kept[k]], expected = want.at(k).get<std::string>();
-      if (got != expected && ++differences <= 20)
+      if (!same(got, expected, k) && ++differences <= 20)
         ADD_FAILURE() << name << ": stats.csv row " << row << " (step " << cells[0] << "), column " << kept_names[k]
                       << ": got " << got << ", golden " << expected;
     }
@@ -121,8 +148,10 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   EXPECT_EQ(row, rows.size()) << name << ": fewer stats.csv rows than the golden's.";
 
   const auto summary = nlohmann::json::parse(read_text(dir.path / "summary.json"));
-  EXPECT_EQ(summary.at("state_hash").get<std::string>(), golden.at("state_hash").get<std::string>())
-      << name << ": the final particle state (ids, positions, velocities) differs from the golden record.";
+  if (exact) {  // (the hash of another instruction set's state differs at the first bit)
+    EXPECT_EQ(summary.at("state_hash").get<std::string>(), golden.at("state_hash").get<std::string>())
+        << name << ": the final particle state (ids, positions, velocities) differs from the golden record.";
+  }
   if (HasFailure())
     ADD_FAILURE() << name << ": differs from " << golden_of(scene) << " (" << differences
                   << " stats cells differ).\n"

@@ -46,7 +46,11 @@ TEST(MemoryUsage, AFluidSceneCountsItsParticlesAndNeighbourRows) {
   // The rebuild stages its rows in the storage of this step's rows: its per-chunk buffers
   // keep none between rebuilds.
   EXPECT_LE(part(m, "neighbours.verlet.candidates.build_blocks"), 64 * sizeof(NeighbourList::Block));
-  EXPECT_GE(part(m, "fluid_passes.force_input"), n * 8 * sizeof(Real));
+#if defined(__AVX2__)
+  EXPECT_GE(part(m, "fluid_passes.force_input"), n * 8 * sizeof(Real));  // the vector pass packs its inputs
+#else
+  EXPECT_EQ(part(m, "fluid_passes.force_input"), 0u);  // the scalar pass reads the particles' own arrays
+#endif
   EXPECT_EQ(parts_starting(m, "elastic."), 0u);
   std::size_t sum = 0;
   for (const auto& [name, bytes] : m.parts()) sum += bytes;

@@ -48,6 +48,10 @@ Agreement compare_one_step(Scene scene, long steps) {
 // the largest (measured: 3.4e-6 on the dam break, 4.1e-6 on the column). The difference must not be zero
 // either: that would mean the double pass ran.
 TEST(SinglePrecisionForces, GiveTheDoubleAccelerationsToFloatRounding) {
+#if !defined(__AVX2__)
+  GTEST_SKIP() << "the single-precision force pass is an AVX2 one: this build runs the double pass "
+                  "(AreReportedUnusedWhereTheScalarPassRuns checks that sph says so)";
+#endif
   const auto& kinds = default_material_registry();
   // The dam break mid-collapse (0.1 s: the surge on the floor, mirror walls, viscosity).
   const Agreement dam = compare_one_step(load_scene(source_path("scenes/fluids/dam_break.json"), kinds), 500);
@@ -85,7 +89,11 @@ TEST(SinglePrecisionForces, AreReportedUnusedWhereTheScalarPassRuns) {
   EXPECT_EQ(plain.out.find(warning), std::string::npos) << plain.out;
   const CommandResult dam = run_sph("validate " + source_path("scenes/fluids/dam_break.json") + single);
   EXPECT_EQ(dam.exit_code, 0) << dam.out;
+#if defined(__AVX2__)
   EXPECT_EQ(dam.out.find(warning), std::string::npos) << dam.out;
+#else
+  EXPECT_NE(dam.out.find(warning), std::string::npos) << dam.out;  // (no AVX2: no single-precision pass)
+#endif
 }
 
 }  // namespace

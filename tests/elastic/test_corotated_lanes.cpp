@@ -27,7 +27,7 @@ M3<Real> from_eigen(const Mat3& m) {
   return out;
 }
 
-bool same_bits(Real a, Real b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+[[maybe_unused]] bool same_bits(Real a, Real b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 Mat3 random_rotation(std::mt19937& rng, Real largest_angle) {
   std::uniform_real_distribution<Real> u(-1, 1);
@@ -75,8 +75,8 @@ TEST(CorotatedLanes, RotationAgreesBitForBitWithTheScalarCodeAndIsThePolarFactor
 #endif
     for (int l = 0; l < 4; ++l) {
       const Case& one = all[first + l];
-      const auto alone = corotated::newton_rotation(from_eigen(one.A), from_eigen(one.guess.transpose()), 20);
 #if defined(__AVX2__)
+      const auto alone = corotated::newton_rotation(from_eigen(one.A), from_eigen(one.guess.transpose()), 20);
       EXPECT_EQ(lanes::lane(wide.svd_needed, l), alone.svd_needed);
       EXPECT_TRUE(same_bits(lanes::lane(wide.iterations, l), alone.iterations));
       for (int r = 0; r < 3; ++r)
