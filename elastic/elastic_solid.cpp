@@ -676,7 +676,9 @@ void scatter_rows(const corotated::M3<T>& m, Real* const* out, int count) {
     }
   }
 #endif
-  alignas(32) Real values[4];
+  // (Zeroed: with one lane, lanes::store writes only values[0], and GCC cannot see that count
+  // is then at most 1.)
+  alignas(32) Real values[4] = {};
   for (int k = 0; k < 9; ++k) {
     lanes::store(m.m[k / 3][k % 3], values);
     for (int l = 0; l < count; ++l) out[l][k] = values[l];
@@ -697,7 +699,7 @@ void ElasticSolid::store(const SlotGroup& group, const GroupState<T>& st) {
   scatter_rows(st.state.stress, stress, count);
   scatter_rows(corotated::transposed(st.state.stress_term), Q, count);  // m^T by rows: m, column by column
   scatter_rows(corotated::transposed(st.state.predictor), P, count);
-  alignas(32) Real power[4], rate[4];
+  alignas(32) Real power[4] = {}, rate[4] = {};  // (zeroed as in scatter_rows)
   lanes::store(st.state.damping_power, power);
   lanes::store(st.state.strain_rate, rate);
   for (int l = 0; l < count; ++l) {

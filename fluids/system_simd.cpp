@@ -1,7 +1,8 @@
 // The vectorised (AVX2) density and force passes of System, and the sweep of the pressure
 // gradient's renormalisation, for the common case: every material takes part in pressure.
-// They compute the same sums as the scalar passes (fluids/system.cpp,
-// fluids/pressure_correction.cpp), four neighbours at a time.
+// They sum the same terms as the scalar passes (fluids/system.cpp,
+// fluids/pressure_correction.cpp), four neighbours at a time; the four lanes' sums are added
+// at the end, so the last bits differ from the scalar passes' (tests/golden/README.md).
 #include <immintrin.h>
 
 #include <atomic>
