@@ -37,8 +37,8 @@ bench: build
 
 # The same tests in a build for CPUs without AVX2 (SPH_ARCH=x86-64, in build-portable/): the
 # scalar twins of the vector passes. The golden records are an x86-64-v3 build's bits, so
-# there the fluid and elastic records hold within a tolerance and the tearing ones are
-# skipped (tests/golden/README.md).
+# there the records hold within a tolerance, and a torn row only in what the tear amounts
+# to (tests/golden/README.md).
 test-portable: deps
 	cmake -S . -B build-portable -DCMAKE_BUILD_TYPE=Release -DSPH_ARCH=x86-64 -DSPH_BUILD_BENCH=OFF $(CMAKE_FLAGS)
 	cmake --build build-portable -j$(JOBS)

@@ -80,11 +80,26 @@ TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
 // the same terms in another order. Its fluid and elastic runs must agree with the records
 // within kOtherArchTolerance of each column's largest magnitude plus kOtherArchFloor (SI
 // units; for the columns that are zero but for rounding, such as a body's elastic energy at
-// rest, 1e-32 to 1e-29 J). Its tearing runs are skipped: there a last bit moves a pair across
-// its break threshold, and the runs part.
+// rest, 1e-32 to 1e-29 J). So must a tearing run's rows before its first break. After it, a
+// last bit moves some pair across its threshold a step earlier or later, and the runs part:
+// the tear is then held to its record in what it amounts to, the counts (broken pairs, disks,
+// pieces) and the energies within kOtherArchTear of the column's largest magnitude (plus one
+// for a count). The rest of such a row is not compared: the largest speed follows a single
+// fragment, and a symmetric scene's sideways handle load takes its sign from rounding.
 constexpr std::string_view kRecordsArch = "x86-64-v3";
 constexpr double kOtherArchTolerance = 1e-9, kOtherArchFloor = 1e-12;
+// Measured on 2026-12-24 (SPH_ARCH=x86-64): 8 of the 10 tearing records within 1e-9 even so;
+// the 24k tears broke 2.4% and 0.9% more pairs, their kinetic energy 1.4% and 1.0% lower,
+// their dissipated energy 2.2% and 2.5% higher (tests/golden/README.md).
+constexpr double kOtherArchTear = 0.05;
 bool records_arch() { return std::string_view(SPH_ARCH_NAME) == kRecordsArch; }
+bool is_tear_count(std::string_view column) {
+  return column == "broken_pairs" || column == "disks" || column == "pieces";
+}
+bool is_energy(std::string_view column) {
+  return column == "kinetic_energy" || column == "elastic_energy" || column == "potential_energy" ||
+         column == "external_work" || column == "dissipated";
+}
 
 class GoldenScene : public ::testing::TestWithParam<std::string> {};
 
@@ -96,9 +111,6 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   const int steps = golden.at("steps").get<int>(), every = golden.at("every").get<int>();
   const int threads = golden.value("threads", 1);
   const bool exact = records_arch();
-  if (!exact && scene.rfind("tearing/", 0) == 0)
-    GTEST_SKIP() << "the records are of an " << kRecordsArch << " build and this one targets '" << SPH_ARCH_NAME
-                 << "': a tear parts from them at the first pair whose last bit differs (tests/golden/README.md)";
 
   TempDir dir("golden_" + name);
   const auto r = run_sph("run " + source_path("scenes/" + scene + ".json") + " --out " + dir.str() +
@@ -126,9 +138,14 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   for (const auto& want : rows)
     for (std::size_t k = 0; k < kept.size(); ++k)
       scale[k] = std::max(scale[k], std::abs(std::stod(want.at(k).get<std::string>())));
-  const auto same = [&](const std::string& got, const std::string& expected, std::size_t k) {
+  const auto broken_column = std::find(kept_names.begin(), kept_names.end(), "broken_pairs");
+  const auto same = [&](const std::string& got, const std::string& expected, std::size_t k, bool torn) {
     if (exact || got == expected) return got == expected;  // (also "nan" against "nan")
-    return std::abs(std::stod(got) - std::stod(expected)) <= kOtherArchTolerance * scale[k] + kOtherArchFloor;
+    const double difference = std::abs(std::stod(got) - std::stod(expected));
+    if (!torn) return difference <= kOtherArchTolerance * scale[k] + kOtherArchFloor;
+    if (is_tear_count(kept_names[k])) return difference <= kOtherArchTear * scale[k] + 1;
+    if (is_energy(kept_names[k])) return difference <= kOtherArchTear * scale[k] + kOtherArchFloor;
+    return true;  // (not compared once the runs part: see kOtherArchTear)
   };
   std::size_t row = 0, differences = 0;
   while (std::getline(in, line)) {
@@ -137,9 +154,12 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
                                 << kHowToRegenerate;
     ASSERT_EQ(cells.size(), header.size()) << name << ": stats.csv row " << row << " is malformed: " << line;
     const auto& want = rows[row];
+    // (Whether the record's tear has begun by this row: its last bit may then part the runs.)
+    const bool torn = broken_column != kept_names.end() &&
+                      std::stod(want.at(broken_column - kept_names.begin()).get<std::string>()) > 0;
     for (std::size_t k = 0; k < kept.size(); ++k) {
       const std::string got = cells[kept[k]], expected = want.at(k).get<std::string>();
-      if (!same(got, expected, k) && ++differences <= 20)
+      if (!same(got, expected, k, torn) && ++differences <= 20)
         ADD_FAILURE() << name << ": stats.csv row " << row << " (step " << cells[0] << "), column " << kept_names[k]
                       << ": got " << got << ", golden " << expected;
     }
