@@ -10,7 +10,14 @@ endif()
 
 # Reproducible floating point: a fixed instruction set (not -march=native) and no
 # contraction of a*b+c into FMA, so golden records hold on every machine of this kind.
-set(SPH_ARCH "x86-64-v3" CACHE STRING "Target instruction set passed to -march (empty: compiler default)")
+# On another processor family (ARM, say) the default is the compiler's own target: every
+# vectorised pass has a scalar twin, and the golden records are then checked to a tolerance.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(SPH_ARCH_DEFAULT "x86-64-v3")
+else()
+  set(SPH_ARCH_DEFAULT "")
+endif()
+set(SPH_ARCH "${SPH_ARCH_DEFAULT}" CACHE STRING "Target instruction set passed to -march (empty: compiler default)")
 set(SPH_FP_FLAGS -ffp-contract=off)
 if(SPH_ARCH)
   list(APPEND SPH_FP_FLAGS -march=${SPH_ARCH})

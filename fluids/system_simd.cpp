@@ -3,7 +3,9 @@
 // They sum the same terms as the scalar passes (fluids/system.cpp,
 // fluids/pressure_correction.cpp), four neighbours at a time; the four lanes' sums are added
 // at the end, so the last bits differ from the scalar passes' (tests/golden/README.md).
+#if defined(__AVX2__)
 #include <immintrin.h>
+#endif
 
 #include <atomic>
 

@@ -5,7 +5,9 @@
 // neighbour. Density stays double: its pass is mostly the neighbour filter (measured no
 // faster in floats), and a float density's rounding, times the stiffness, would reach the
 // pressure (p = k (rho - rho_0) amplifies it about rho / (rho - rho_0) times).
+#if defined(__AVX2__)
 #include <immintrin.h>
+#endif
 
 #include <array>
 #include <atomic>
