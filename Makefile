@@ -6,7 +6,7 @@ SCENE ?= scenes/default.json
 OUT   ?= out/default
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test test-all test-portable bench sanitize sanitize-unit fuzz ci-extra clean
+.PHONY: all deps configure build run test test-all test-portable cross-check bench sanitize sanitize-unit fuzz ci-extra clean
 
 all: build
 
@@ -71,9 +71,14 @@ FUZZ_SECONDS ?= 60
 fuzz: deps
 	bash scripts/fuzz.sh $(FUZZ_SECONDS)
 
+# The solver's libraries compiled (not linked) for 64-bit ARM: no x86-only code outside its
+# AVX2 guards (scripts/cross-check.sh).
+cross-check: deps
+	bash scripts/cross-check.sh
+
 # What .ci/run does after `make test` (issue: sanitizers, fuzzing; the extremes suite is in
-# `make test`), and the build without AVX2.
-ci-extra: sanitize-unit fuzz test-portable
+# `make test`), the build without AVX2 and the ARM compile check.
+ci-extra: sanitize-unit fuzz test-portable cross-check
 
 clean:
 	rm -rf $(BUILD) build-asan build-fuzz build-portable out/default
