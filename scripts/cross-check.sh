@@ -8,6 +8,10 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 compiler="${1:-aarch64-linux-gnu-g++}"
+if [[ $# -eq 0 && "$(dpkg --print-architecture)" != amd64 ]]; then
+  echo "cross-check: the host is $(dpkg --print-architecture), not amd64: its own build is the check"
+  exit 0
+fi
 command -v "$compiler" >/dev/null || { echo "cross-check: $compiler not found (run scripts/install-deps.sh)" >&2; exit 1; }
 jobs="$(nproc)"
 logs="$(mktemp -d)"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages listed in scripts/debian-packages.txt that are missing.
+# Installs the Debian packages listed in scripts/debian-packages.txt that are missing. A line
+# "PACKAGE [ARCH]" names a package for hosts of that Debian architecture only.
 # Idempotent: when everything is present it prints one line and touches nothing. Runs
 # `apt-get update` only when something has to be installed; uses sudo when not root.
 set -euo pipefail
@@ -7,10 +8,15 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 list="${1:-$here/debian-packages.txt}"
 
+host_arch="$(dpkg --print-architecture)"
 packages=()
 while IFS= read -r line || [[ -n "$line" ]]; do
   line="${line%%#*}"                 # drop comments
   line="${line//[[:space:]]/}"       # and blanks
+  if [[ "$line" =~ ^([^[]+)\[([a-z0-9]+)\]$ ]]; then  # PACKAGE [ARCH]
+    [[ "${BASH_REMATCH[2]}" == "$host_arch" ]] || continue
+    line="${BASH_REMATCH[1]}"
+  fi
   [[ -n "$line" ]] && packages+=("$line")
 done < "$list"
 
