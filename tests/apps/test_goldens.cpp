@@ -100,6 +100,11 @@ bool is_energy(std::string_view column) {
   return column == "kinetic_energy" || column == "elastic_energy" || column == "potential_energy" ||
          column == "external_work" || column == "dissipated";
 }
+// The columns that count steps and particles: held to the tight tolerance in every row.
+bool is_bookkeeping(std::string_view column) {
+  return column == "step" || column == "time" || column == "dt" || column == "particles" || column == "emitted" ||
+         column == "drained";
+}
 
 class GoldenScene : public ::testing::TestWithParam<std::string> {};
 
@@ -142,10 +147,11 @@ TEST_P(GoldenScene, MatchesItsRecordBitForBit) {
   const auto same = [&](const std::string& got, const std::string& expected, std::size_t k, bool torn) {
     if (exact || got == expected) return got == expected;  // (also "nan" against "nan")
     const double difference = std::abs(std::stod(got) - std::stod(expected));
-    if (!torn) return difference <= kOtherArchTolerance * scale[k] + kOtherArchFloor;
-    if (is_tear_count(kept_names[k])) return difference <= kOtherArchTear * scale[k] + 1;
-    if (is_energy(kept_names[k])) return difference <= kOtherArchTear * scale[k] + kOtherArchFloor;
-    return true;  // (not compared once the runs part: see kOtherArchTear)
+    const std::string& column = kept_names[k];
+    if (!torn || is_bookkeeping(column)) return difference <= kOtherArchTolerance * scale[k] + kOtherArchFloor;
+    if (is_tear_count(column)) return difference <= kOtherArchTear * scale[k] + 1;
+    if (is_energy(column)) return difference <= kOtherArchTear * scale[k] + kOtherArchFloor;
+    return true;  // (the largest speed, loads and probes: not compared once the runs part)
   };
   std::size_t row = 0, differences = 0;
   while (std::getline(in, line)) {
