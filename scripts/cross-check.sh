@@ -21,13 +21,15 @@ trap 'rm -rf "$logs"' EXIT
 flags=(-fsyntax-only -std=c++20 -fopenmp -ffp-contract=off -Wall -Wextra -Wno-missing-field-initializers -Werror
        -I. -isystem /usr/include/eigen3 -idirafter /usr/include)
 mapfile -t files < <(ls common/*.cpp fluids/*.cpp elastic/*.cpp fracture/*.cpp)
+# Each file compiled with its log in $logs (named after its path); the failures' paths listed.
+export logs
 printf '%s\n' "${files[@]}" |
-  xargs -P "$jobs" -I{} sh -c '"$0" "$@" {} > "'"$logs"'/$(echo {} | tr / _).log" 2>&1 || echo {}' "$compiler" "${flags[@]}" \
-  > "$logs/failed"
+  xargs -P "$jobs" -I{} bash -c 'f="$1"; shift; "$@" "$f" > "$logs/${f//\//_}.log" 2>&1 || echo "$f"' _ {} \
+    "$compiler" "${flags[@]}" > "$logs/failed"
 if [[ -s "$logs/failed" ]]; then
   while read -r f; do
     echo "cross-check: $f does not compile with $compiler:" >&2
-    head -20 "$logs/$(echo "$f" | tr / _).log" >&2
+    head -20 "$logs/${f//\//_}.log" >&2
   done < "$logs/failed"
   exit 1
 fi

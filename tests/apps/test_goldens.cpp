@@ -84,8 +84,9 @@ TEST(Goldens, EveryFluidSceneHasAGoldenAndEveryGoldenAScene) {
 // last bit moves some pair across its threshold a step earlier or later, and the runs part:
 // the tear is then held to its record in what it amounts to, the counts (broken pairs, disks,
 // pieces) and the energies within kOtherArchTear of the column's largest magnitude (plus one
-// for a count). The rest of such a row is not compared: the largest speed follows a single
-// fragment, and a symmetric scene's sideways handle load takes its sign from rounding.
+// for a count), its step, time and particle counts as before. The rest of such a row is not
+// compared: the largest speed follows a single fragment, and a symmetric scene's sideways
+// handle load takes its sign from rounding.
 constexpr std::string_view kRecordsArch = "x86-64-v3";
 constexpr double kOtherArchTolerance = 1e-9, kOtherArchFloor = 1e-12;
 // Measured on 2026-12-24 (SPH_ARCH=x86-64): 8 of the 10 tearing records within 1e-9 even so;
