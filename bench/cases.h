@@ -22,4 +22,5 @@ inline double mean_ms(const std::vector<double>& v) {
 
 void register_dam_break_cases();  // dam_break_bench.cpp
 void register_tearing_cases();    // tearing_bench.cpp
+void register_neighbour_walk_cases();  // neighbour_walk_bench.cpp
 }  // namespace sph_bench

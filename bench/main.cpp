@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   sph::choose_openmp_wait(argv, "GOMP_SPINCOUNT", sph::kSphSpinCount);  // as sph does
   sph_bench::register_dam_break_cases();
   sph_bench::register_tearing_cases();
+  sph_bench::register_neighbour_walk_cases();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
