@@ -1,12 +1,12 @@
 // Stored neighbour rows or a walk of the hash's cells? The density sum of the 64k dam break
 // (sph bench's dam_break/64k after 60 steps, the column collapsing), timed both ways, at 1 and
 // 2 threads (docs/performance.md, "Neighbour lists or a walk of the cells"):
-//   StoredRows: rows of the neighbours within h, built once before the timing (as the step's
-//               lists are kept between rebuilds), the neighbours' positions gathered four at
-//               a time;
-//   CellWalk:   no lists: each pass builds the hash (cells of h / 2), packs the positions in
-//               its order and walks, for each particle, the rows of cells within h
-//               (SpatialHash::candidate_rows_within), four consecutive candidates at a time.
+//   stored_rows: rows of the neighbours within h, built once before the timing (as the
+//                step's lists are kept between rebuilds), the neighbours' positions gathered
+//                four at a time;
+//   cell_walk:   no lists: each pass builds the hash (cells of h / 2), packs the positions
+//                in its order and walks, for each particle, the rows of cells within h
+//                (SpatialHash::candidate_rows_within), four consecutive candidates at a time.
 // Both sum rho_i = m sum_j W_poly6(r_ij) (Muller 2003 eq. 3, the self term included, no
 // walls) with the same arithmetic; the two densities must agree to 1e-12. The question is
 // issue 7's 200 bytes per fluid particle, which leaves no room for stored rows: what would
@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,7 @@ Setup& setup() {
     const sph::bench::BenchCase* c = nullptr;
     for (const auto& b : sph::bench::bench_cases())
       if (b.name == "dam_break/64k") c = &b;
+    if (!c) throw std::logic_error("sph bench has no case dam_break/64k");
     out.system = sph::build_system(sph::bench::load_case_scene(*c, SPH_SOURCE_DIR));
     for (int k = 0; k < 60; ++k) out.system->step();
     out.h_scene = out.system->smoothing_radius() / out.system->sim_scale();
@@ -99,7 +101,7 @@ void BM_DensitySum(benchmark::State& state, bool walk, int threads) {
     state.SkipWithError("the sums take one mass for every particle");
     return;
   }
-  // x y z 0 per particle, 32-byte aligned; in particle order (StoredRows) or the hash's (CellWalk).
+  // x y z 0 per particle, 32-byte aligned; in particle order (stored_rows) or the hash's (cell_walk).
   std::vector<Real> storage(4 * static_cast<std::size_t>(n) + 20);
   Real* packed = storage.data() + (4 - (reinterpret_cast<std::uintptr_t>(storage.data()) / sizeof(Real)) % 4) % 4;
   std::vector<Real> rho(n), rho_other(n);
