@@ -36,15 +36,8 @@ namespace {
 using sph::Index;
 using sph::Real;
 
-// The first `left` of four lanes set (all four from 4 on).
-inline __m256d first_lanes(std::int64_t left) {
-  return _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
-}
-inline Real lane_sum(__m256d v) {
-  alignas(32) Real l[4];
-  _mm256_store_pd(l, v);
-  return (l[0] + l[1]) + (l[2] + l[3]);
-}
+using sph::simd::first_lanes;
+using sph::simd::lane_sum;
 
 // The poly6 sum of particle i at (xi, yi, zi) over four candidates (x y z 0 rows), the lanes
 // of `live` only; positions in scene units, r^2 scaled to metres.

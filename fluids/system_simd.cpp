@@ -18,13 +18,9 @@ namespace sph {
 
 #if defined(__AVX2__)
 namespace {
+using simd::first_lanes;
+using simd::lane_sum;
 using simd::transpose4;
-// (l0 + l1) + (l2 + l3): a fixed order.
-inline Real lane_sum(const __m256d v) {
-  alignas(32) double l[4];
-  _mm256_store_pd(l, v);
-  return (l[0] + l[1]) + (l[2] + l[3]);
-}
 // A wall plane broadcast to four lanes.
 struct WallLanes {
   __m256d px, py, pz, nx, ny, nz, vx, vy, vz;
@@ -53,13 +49,6 @@ struct NearWalls {
     }
   }
 };
-// The first `left` of four lanes set (all four from 4 on), by a compare in registers: built
-// in memory lane by lane, as it once was, GCC merged the full quads into that path, and every
-// quad's mask, stored as four 8-byte parts and loaded whole, stalled store forwarding (a
-// sixth of the density pass).
-inline __m256d first_lanes(std::int64_t left) {
-  return _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_setr_epi64x(0, 1, 2, 3)));
-}
 // Four neighbours: entries k .. k + 3 of the list, or, for a row's last 1 to 3, copies
 // padded with particle i itself; `live` masks the lanes that are entries.
 struct Quad {
